@@ -1,0 +1,229 @@
+"""The ``cppmodel`` command: rows, solve, evaluate, dat, export, reproduce.
+
+Thin by design: each subcommand parses flags, calls the library, prints a summary (or
+exactly one JSON object with ``--json``) and writes files whole or not at all. Bad input
+of any kind is one sentence on stderr and exit status 2.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+from cppmodel.errors import InputError, PlanError
+
+EXIT_INPUT = 2
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message: str) -> None:  # argparse's usage errors: also one sentence, exit 2
+        self.exit(EXIT_INPUT, f"cppmodel: {message}.\n")
+
+
+def _load(args):
+    from cppmodel.instance import load_instance
+
+    inst = load_instance(args.instance)
+    if getattr(args, "uavs", None) is not None or getattr(args, "operators", None) is not None:
+        inst = inst.with_fleet(getattr(args, "uavs", None), getattr(args, "operators", None))
+    return inst
+
+
+def _print_json(obj) -> None:
+    sys.stdout.write(json.dumps(obj, indent=2) + "\n")
+
+
+def cmd_rows(args) -> int:
+    from cppmodel.geometry import area_polygon, covered_fraction, generate_rows
+
+    inst = _load(args)
+    s = generate_rows(inst)
+    rows = [{"start": a, "end": b} for a, b in (inst.to_output([r.start, r.end]) for r in s.rows)]
+    if args.json:
+        _print_json({**s.to_dict(), "rows": rows})
+        return 0
+    print(f"{inst.name}  ({inst.path})")
+    print(f"sweep angle {s.sweep_angle_deg:.4f} deg   h_min {s.h_min_m:.3f} m   N_l {s.n_rows}   "
+          f"d_l {s.spacing_m:.3f} m   footprint {s.footprint_m if s.footprint_m is not None else '-'} m")
+    if inst.polygon is not None and s.footprint_m:
+        print(f"covered fraction of the area: {covered_fraction(area_polygon(inst), s.rows, s.footprint_m):.4f}")
+    print(f"{'row':>4} {'start x':>12} {'start y':>12} {'end x':>12} {'end y':>12} {'length':>9}")
+    for i, (r, row) in enumerate(zip(rows, s.rows)):
+        print(f"{i:>4} {r['start'][0]:>12.2f} {r['start'][1]:>12.2f} {r['end'][0]:>12.2f} {r['end'][1]:>12.2f} "
+              f"{row.length:>9.2f}")
+    return 0
+
+
+def cmd_solve(args) -> int:
+    from cppmodel.config import load_config
+    from cppmodel.io import write_csv, write_json
+    from cppmodel.pipeline import run
+    from cppmodel.report import plan_dict, summary, turning_points
+
+    cfg = load_config(args.config).with_solver(args.solver, args.time_limit)
+    if args.method in ("milp", "priority"):
+        from cppmodel.solvers import check_solver
+
+        check_solver(cfg.solver)  # before any model is built
+    inst = _load(args)
+    result = run(inst, args.method, cfg, seed=args.seed, model=args.model)
+    d = plan_dict(result)
+    if args.out:
+        out = Path(args.out)
+        stem = f"{Path(inst.path).stem}_{args.method}"
+        write_json(out / f"{stem}.json", d)
+        write_csv(out / f"{stem}_turning_points.csv", turning_points(result))
+    if args.export:
+        from cppmodel.export import export_plan
+
+        export_plan(d, args.export, args.out or ".", origin=_origin(args.origin))
+    if args.json:
+        _print_json(d)
+    else:
+        print(summary(result))
+    return 0 if result.plan.has_routes else 1
+
+
+def cmd_evaluate(args) -> int:
+    from cppmodel.evaluate import evaluate, read_plan
+
+    inst = _load(args)
+    rep = evaluate(inst, read_plan(args.plan), operators=args.operators, tolerance_m=args.tolerance)
+    if args.json:
+        _print_json(rep)
+    else:
+        print(f"{rep['instance']}: {len(rep['uavs'])} UAVs, {rep['operators']} operator(s)   "
+              f"makespan {rep['makespan_min']:.4f} min   {'valid' if rep['valid'] else 'NOT VALID'}")
+        for u in rep["uavs"]:
+            print(f"  UAV {u['uav']}: delay {u['launch_delay_min']:.3f}  flight {u['flight_min']:.4f}  "
+                  f"time {u['time_min']:.4f}  rows {u['rows']}")
+        for n in rep["notes"]:
+            print(f"  note: {n}")
+        for p in rep["problems"]:
+            print(f"  problem: {p}")
+    return 0 if rep["valid"] else 1
+
+
+def cmd_dat(args) -> int:
+    from cppmodel.geometry import generate_rows
+    from cppmodel.graph import build_graph
+    from cppmodel.io import write_text
+
+    inst = _load(args)
+    text = build_graph(inst, generate_rows(inst).rows).to_dat()
+    if args.output:
+        write_text(args.output, text)
+    else:
+        sys.stdout.write(text)
+    return 0
+
+
+def _origin(text: str | None):
+    if text is None:
+        return None
+    try:
+        lon, lat = (float(v) for v in text.split(","))
+    except ValueError:
+        raise InputError(f"--origin must be LON,LAT (two numbers), got {text!r}.") from None
+    return lon, lat
+
+
+def cmd_export(args) -> int:
+    from cppmodel.evaluate import read_plan
+    from cppmodel.export import export_plan
+
+    paths = export_plan(read_plan(args.plan), args.format, args.out, origin=_origin(args.origin),
+                        altitude_m=args.altitude)
+    for p in paths:
+        print(p)
+    return 0
+
+
+def cmd_reproduce(args) -> int:
+    from cppmodel.reproduce import reproduce
+
+    return reproduce(out=args.out, config=args.config, seed=args.seed, grid=args.grid,
+                     quiet=args.quiet)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    from cppmodel.pipeline import METHODS
+
+    p = _Parser(prog="cppmodel", description="Multi-UAV search coverage with priority targets (Zheng et al. 2024).")
+    sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
+
+    r = sub.add_parser("rows", help="rows and turning points of an instance (section 2.1)")
+    r.add_argument("instance")
+    r.add_argument("--json", action="store_true", help="one JSON object on stdout")
+    r.set_defaults(func=cmd_rows)
+
+    s = sub.add_parser("solve", help="plan an instance")
+    s.add_argument("instance")
+    s.add_argument("--uavs", type=int, help="M, overrides fleet.uavs")
+    s.add_argument("--operators", type=int, help="O, overrides fleet.operators")
+    s.add_argument("--method", default="exact", choices=METHODS)
+    s.add_argument("--config", help="TOML config (solver, options, method parameters)")
+    s.add_argument("--solver", help="solver name, overrides solver.name")
+    s.add_argument("--time-limit", type=float, help="seconds, overrides solver.time_limit_s")
+    s.add_argument("--seed", type=int, default=0, help="seed for aco and gd")
+    s.add_argument("--model", default="coverage", help="model for --method milp: a name in models/ or a .py file")
+    s.add_argument("--json", action="store_true", help="one JSON object on stdout")
+    s.add_argument("--out", help="folder for the plan JSON and the turning-point CSV")
+    s.add_argument("--export", choices=("qgc", "wpl", "kml", "geojson"), help="also export the mission")
+    s.add_argument("--origin", help="LON,LAT of a metric instance's (0, 0), for --export")
+    s.set_defaults(func=cmd_solve)
+
+    e = sub.add_parser("evaluate", help="time and check a given plan")
+    e.add_argument("instance")
+    e.add_argument("plan")
+    e.add_argument("--operators", type=int)
+    e.add_argument("--tolerance", type=float, default=5.0, help="metres for matching turning points to rows")
+    e.add_argument("--json", action="store_true")
+    e.set_defaults(func=cmd_evaluate)
+
+    d = sub.add_parser("dat", help="write the Pyomo .dat file of an instance for models/coverage.py")
+    d.add_argument("instance")
+    d.add_argument("--uavs", type=int)
+    d.add_argument("--operators", type=int)
+    d.add_argument("-o", "--output")
+    d.set_defaults(func=cmd_dat)
+
+    x = sub.add_parser("export", help="export a plan JSON to ground-station and map formats")
+    x.add_argument("plan")
+    x.add_argument("--format", required=True, choices=("qgc", "wpl", "kml", "geojson"))
+    x.add_argument("--out", required=True)
+    x.add_argument("--origin", help="LON,LAT of a metric plan's (0, 0)")
+    x.add_argument("--altitude", type=float, help="flight altitude in metres (default: the plan's)")
+    x.set_defaults(func=cmd_export)
+
+    q = sub.add_parser("reproduce", help="the paper's experiments: tables, CSV and figures")
+    q.add_argument("--out", default="results")
+    q.add_argument("--config", help="TOML config (solver and method parameters)")
+    q.add_argument("--grid", help="TOML experiment grid (default: the packaged one)")
+    q.add_argument("--seed", type=int, help="overrides the grid's seeds")
+    q.add_argument("--quiet", action="store_true")
+    q.set_defaults(func=cmd_reproduce)
+    return p
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    try:
+        return args.func(args)
+    except InputError as exc:
+        print(f"cppmodel: {exc}", file=sys.stderr)
+        return EXIT_INPUT
+    except PlanError as exc:
+        print(f"cppmodel: internal error, a plan failed the checker: {exc}", file=sys.stderr)
+        return 3
+    except KeyboardInterrupt:
+        return 130
+    except BrokenPipeError:  # e.g. piped into head
+        sys.stderr.close()
+        return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,21 @@
+"""The two kinds of failure a user sees, and how the CLI reports them.
+
+``InputError`` is bad input (a file, a key, a flag): the CLI prints its message, one
+sentence naming the file, the key and what is allowed, and exits with status 2.
+``SolverUnavailable`` is a solver named in the config that cannot be run here; it is
+raised before any model is built and also exits with status 2.
+"""
+
+from __future__ import annotations
+
+
+class InputError(ValueError):
+    """Bad input from a user: the message is one sentence fit to print as it is."""
+
+
+class SolverUnavailable(InputError):
+    """The configured solver is not installed or cannot be started."""
+
+
+class PlanError(RuntimeError):
+    """A plan failed the independent checker (a bug, or a foreign plan that is wrong)."""

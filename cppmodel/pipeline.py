@@ -1,0 +1,104 @@
+"""The pipeline in one call: instance -> rows -> graph -> a method -> a checked plan.
+
+``run(inst, method, cfg)`` is what the CLI and ``reproduce`` call. Every plan passes the
+independent checker (and, for the targets-first methods, the targets-first check)
+before it is returned; a plan that does not is a bug and raises :class:`PlanError`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from cppmodel.checker import check_plan
+from cppmodel.config import Config
+from cppmodel.errors import InputError, PlanError
+from cppmodel.geometry import Sweep, generate_rows
+from cppmodel.graph import Graph, build_graph
+from cppmodel.instance import Instance
+from cppmodel.plan import Plan
+from cppmodel.targets import priority_rows, target_reports, targets_first_ok
+
+METHODS = ("exact", "milp", "priority", "priority-exact", "coverage", "uniform", "aco", "gd",
+           "aco-priority", "gd-priority")
+PRIORITY_METHODS = ("priority", "priority-exact", "aco-priority", "gd-priority")
+
+
+@dataclass(frozen=True)
+class Run:
+    """A solved instance: its rows, graph and checked plan."""
+
+    inst: Instance
+    sweep: Sweep
+    graph: Graph
+    plan: Plan
+    rule: str
+
+
+def target_rule(inst: Instance, cfg: Config) -> str:
+    """The config's target rule, else the instance's."""
+    return cfg.target_rule or inst.target_rule
+
+
+def run(inst: Instance, method: str, cfg: Config | None = None, *, seed: int = 0,
+        model: str = "coverage", sweep: Sweep | None = None) -> Run:
+    """Solve ``inst`` with ``method`` and return the checked plan with its context."""
+    cfg = cfg or Config()
+    if method not in METHODS:
+        raise InputError(f"--method must be one of {', '.join(METHODS)}, got {method!r}.")
+    sweep = sweep or generate_rows(inst)
+    graph = build_graph(inst, sweep.rows)
+    rule = target_rule(inst, cfg)
+    prio = priority_rows(inst, sweep.rows, rule, cfg.max_targets_per_uav)
+    if method in PRIORITY_METHODS and prio is None:
+        raise InputError(f"{inst.path}: --method {method} needs [[targets]] in the instance; use --method exact.")
+    name = inst.name
+    if method in ("exact", "coverage"):
+        from cppmodel.exact import solve_exact
+
+        plan = solve_exact(graph, instance=name, max_rows=cfg.exact_max_rows, method=method)
+    elif method == "priority-exact":
+        from cppmodel.exact import solve_exact
+
+        plan = solve_exact(graph, instance=name, prio=prio, max_rows=cfg.exact_max_rows)
+    elif method == "milp":
+        from cppmodel.milp import solve_milp
+
+        start = None
+        if cfg.milp_warm_start:
+            from cppmodel.exact import solve_exact
+
+            warm = solve_exact(graph, max_rows=cfg.exact_max_rows)
+            start = warm.sequences() if warm.has_routes else None
+        plan = solve_milp(graph, cfg, instance=name, model=model, start=start)
+    elif method == "priority":
+        from cppmodel.decomposition import solve_priority
+
+        plan = solve_priority(graph, prio, cfg, instance=name)
+    elif method == "uniform":
+        from cppmodel.uniform import solve_uniform
+
+        plan = solve_uniform(graph, instance=name)
+    else:
+        plan = _heuristic(graph, method, cfg, seed, name, prio)
+    if plan.has_routes:
+        check_plan(plan, graph)
+        if method in PRIORITY_METHODS:
+            bad = targets_first_ok(plan, prio)
+            if bad:
+                raise PlanError(f"plan from method '{method}' breaks targets-first: " + "; ".join(bad))
+        if inst.targets:
+            plan = plan.with_(targets=target_reports(inst, sweep.rows, graph, plan, rule))
+    return Run(inst, sweep, graph, plan, rule)
+
+
+def _heuristic(graph, method, cfg, seed, name, prio) -> Plan:
+    use_prio = prio if method.endswith("-priority") else None
+    if method.startswith("aco"):
+        from cppmodel.aco import AcoParams, solve_aco
+
+        plan = solve_aco(graph, instance=name, prio=use_prio, params=AcoParams.from_dict(cfg.aco), seed=seed)
+    else:
+        from cppmodel.gd import GdParams, solve_gd
+
+        plan = solve_gd(graph, instance=name, prio=use_prio, params=GdParams.from_dict(cfg.gd), seed=seed)
+    return plan.with_(method=method)

@@ -1,0 +1,87 @@
+"""Plans as JSON, turning-point tables like Appendix B, and readable summaries."""
+
+from __future__ import annotations
+
+import pandas as pd
+
+from cppmodel.pipeline import Run
+
+
+def _r(x, nd=6):
+    return None if x is None else round(float(x), nd)
+
+
+def plan_dict(run: Run) -> dict:
+    """The plan JSON of ``cppmodel solve --json`` (routes in the instance's coordinates)."""
+    inst, plan = run.inst, run.plan
+    out = inst.to_output
+    d = {
+        "instance": inst.name,
+        "instance_file": inst.path,
+        "method": plan.method,
+        "solver": plan.solver,
+        "status": plan.status,
+        "makespan_min": _r(plan.makespan_min),
+        "bound_min": _r(plan.bound_min),
+        "gap": _r(plan.gap, 9),
+        "solve_seconds": _r(plan.solve_seconds, 4),
+        "message": plan.message,
+        "uavs_available": inst.fleet.uavs,
+        "operators": inst.fleet.operators,
+        "setup_time_min": inst.fleet.setup_time_min,
+        "speed_m_per_s": inst.fleet.speed_m_per_s,
+        "max_flight_time_min": inst.fleet.max_flight_time_min,
+        "altitude_m": inst.sensor.altitude_m if inst.sensor else None,
+        "crs": inst.crs,
+        "local_crs": inst.projector.local_crs if inst.projector is not None else None,
+        "launch": out([inst.launch])[0],
+        "area": None if inst.polygon is None else {
+            "polygon": out(inst.polygon), "holes": [out(h) for h in inst.holes]},
+        "row_segments": [{"start": s, "end": e} for s, e in
+                         (out([r.start, r.end]) for r in run.sweep.rows)],
+        "target_rule": run.rule,
+        "targets": [
+            {"name": t.name, "priority": t.priority, "position": out([t.position])[0], "row": t.row,
+             "entry": out([t.entry])[0], "uav": t.uav, "detection_time_min": _r(t.detection_time_min)}
+            for t in plan.targets],
+        "uavs": [
+            {"uav": u.uav, "launch_delay_min": _r(u.launch_delay_min), "flight_min": _r(u.flight_min),
+             "time_min": _r(u.time_min), "route": out(u.route), "rows": list(u.rows),
+             "reversed": list(u.reversed)}
+            for u in plan.uavs],
+        "stats": {k: v for k, v in plan.stats.items() if isinstance(v, (int, float, str, type(None)))},
+    }
+    return d
+
+
+def turning_points(run: Run, **extra) -> pd.DataFrame:
+    """Each UAV's turning points in flown order (launch point excluded), like Appendix B."""
+    rows = []
+    for u in run.plan.uavs:
+        pts = run.inst.to_output(u.route[1:-1]) if u.route else []
+        for i, (x, y) in enumerate(pts, start=1):
+            rows.append({**extra, "uav": u.uav, "point": i, "x": round(x, 6), "y": round(y, 6),
+                         "row": u.rows[(i - 1) // 2]})
+    return pd.DataFrame(rows, columns=[*extra, "uav", "point", "x", "y", "row"])
+
+
+def summary(run: Run) -> str:
+    """A readable plan summary."""
+    p = run.plan
+    lines = [f"{run.inst.name}: method {p.method} ({p.solver or '-'}), {run.graph.n_rows} rows, "
+             f"{run.graph.uavs} UAVs, {run.inst.fleet.operators} operator(s)"]
+    if not p.has_routes:
+        lines.append(f"status {p.status}: {p.message}")
+        return "\n".join(lines)
+    gap = "-" if p.gap is None else f"{100 * p.gap:.3f} %"
+    bound = "-" if p.bound_min is None else f"{p.bound_min:.4f}"
+    lines.append(f"status {p.status}   makespan {p.makespan_min:.4f} min   bound {bound}   gap {gap}   "
+                 f"solve {p.solve_seconds:.3f} s")
+    lines.append(f"{'UAV':>4} {'delay':>7} {'flight':>8} {'time':>8}  rows (r = flown end -> start)")
+    for u in p.uavs:
+        rows = " ".join(f"{r}{'r' if v else ''}" for r, v in zip(u.rows, u.reversed)) or "(not used)"
+        lines.append(f"{u.uav:>4} {u.launch_delay_min:>7.3f} {u.flight_min:>8.4f} {u.time_min:>8.4f}  {rows}")
+    for t in p.targets:
+        when = "-" if t.detection_time_min is None else f"{t.detection_time_min:.3f} min"
+        lines.append(f"target {t.priority} {t.name!r}: row {t.row}, UAV {t.uav}, detected at {when}")
+    return "\n".join(lines)

@@ -1,0 +1,157 @@
+"""Solving a Pyomo model with the configured solver; one status for every solver.
+
+HiGHS (``name = "highs"``, the default) runs in-process through highspy via Pyomo's
+APPSI interface, which honours time limit, gap, threads, warm starts and free HiGHS
+options (see ../shared/notes/pyomo-highs.md for the traps of the other entry points).
+Any other name goes to Pyomo's ``SolverFactory`` (cbc, glpk, gurobi, cplex, scip,
+appsi_highs, ...). Availability is checked before any model is built.
+
+Every outcome maps onto :data:`STATUS`: ``optimal``; ``feasible`` (a limit stopped the
+solver with an incumbent); ``infeasible``; ``no_solution`` (a limit, or an error, with no
+incumbent). Incumbent, bound and gap are always reported where the solver gives them.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import time
+from dataclasses import dataclass
+
+from cppmodel.config import SolverConfig
+from cppmodel.errors import SolverUnavailable
+
+# time-limit option names of common solvers on Pyomo's legacy interface
+_TIME_LIMIT_OPTION = {"cbc": "sec", "glpk": "tmlim", "gurobi": "TimeLimit", "gurobi_direct": "TimeLimit",
+                      "cplex": "timelimit", "cplex_direct": "timelimit", "scip": "limits/time",
+                      "appsi_highs": "time_limit", "xpress": "maxtime", "mosek": "dparam.optimizer_max_time"}
+_GAP_OPTION = {"cbc": "ratioGap", "glpk": "mipgap", "gurobi": "MIPGap", "gurobi_direct": "MIPGap",
+               "cplex": "mipgap", "cplex_direct": "mipgap", "scip": "limits/gap", "appsi_highs": "mip_rel_gap"}
+
+
+@dataclass(frozen=True)
+class SolveResult:
+    """What a solver said, in one vocabulary."""
+
+    status: str                 # optimal | feasible | infeasible | no_solution
+    objective: float | None     # incumbent
+    bound: float | None         # best bound
+    gap: float | None
+    seconds: float
+    nodes: int | None = None
+    message: str = ""
+
+
+def check_solver(cfg: SolverConfig) -> None:
+    """Raise :class:`SolverUnavailable` (exit 2) if ``cfg.name`` cannot be run here."""
+    if cfg.name == "highs":
+        try:
+            from pyomo.contrib.appsi.solvers.highs import Highs
+
+            if Highs().available():
+                return
+        except Exception:  # noqa: BLE001 - any import trouble means unavailable
+            pass
+        raise SolverUnavailable("solver 'highs' is not available: install it with 'pip install highspy'.")
+    import pyomo.environ as pyo
+
+    logging.getLogger("pyomo.solvers").setLevel(logging.ERROR)
+    logging.getLogger("pyomo.opt").setLevel(logging.ERROR)
+    try:
+        opt = pyo.SolverFactory(cfg.name)
+        ok = opt is not None and opt.available(exception_flag=False)
+    except Exception:  # noqa: BLE001
+        ok = False
+    if not ok:
+        raise SolverUnavailable(
+            f"solver '{cfg.name}' (config key solver.name) is not available here: it is not installed or "
+            f"Pyomo does not know it; install it, or use name = \"highs\" (pip install highspy)."
+        )
+
+
+def _gap(obj, bound):
+    if obj is None or bound is None or not math.isfinite(bound):
+        return None
+    if abs(obj) < 1e-12:
+        return 0.0
+    return max(0.0, (obj - bound) / abs(obj))
+
+
+def solve(m, cfg: SolverConfig, *, warm_start: bool = False) -> SolveResult:
+    """Solve the concrete model ``m`` (variables are loaded when there is an incumbent)."""
+    check_solver(cfg)
+    if cfg.name == "highs":
+        return _solve_highs(m, cfg, warm_start)
+    return _solve_legacy(m, cfg)
+
+
+def _solve_highs(m, cfg: SolverConfig, warm_start: bool) -> SolveResult:
+    from pyomo.contrib.appsi.base import TerminationCondition as TC
+    from pyomo.contrib.appsi.solvers.highs import Highs
+
+    opt = Highs()
+    opt.config.time_limit = cfg.time_limit_s
+    opt.config.mip_gap = cfg.mip_gap
+    opt.config.load_solution = False
+    opt.config.stream_solver = cfg.tee
+    opt.config.warmstart = warm_start
+    opt.highs_options = {"threads": cfg.threads, **cfg.options}
+    t0 = time.perf_counter()
+    try:
+        res = opt.solve(m)
+    except Exception as exc:  # noqa: BLE001 - solver errors become an outcome, not a crash
+        return SolveResult("no_solution", None, None, None, time.perf_counter() - t0, None,
+                           f"HiGHS failed: {exc}")
+    secs = time.perf_counter() - t0
+    obj, bound = res.best_feasible_objective, res.best_objective_bound
+    nodes = None
+    try:
+        info = opt._solver_model.getInfo()
+        nodes = int(info.mip_node_count)
+    except Exception:  # noqa: BLE001
+        pass
+    tc = res.termination_condition
+    if tc == TC.infeasible:
+        return SolveResult("infeasible", None, None, None, secs, nodes, "the model is infeasible")
+    if obj is not None:
+        res.solution_loader.load_vars()
+        status = "optimal" if tc == TC.optimal else "feasible"
+        if status == "optimal" and bound is None:
+            bound = obj
+        return SolveResult(status, obj, bound, _gap(obj, bound), secs, nodes, str(tc.name))
+    return SolveResult("no_solution", None, bound, None, secs, nodes,
+                       f"no incumbent ({tc.name}) within {cfg.time_limit_s:g} s")
+
+
+def _solve_legacy(m, cfg: SolverConfig) -> SolveResult:
+    import pyomo.environ as pyo
+    from pyomo.opt import SolutionStatus, TerminationCondition as TC
+
+    opt = pyo.SolverFactory(cfg.name)
+    options = dict(cfg.options)
+    if cfg.name in _TIME_LIMIT_OPTION:
+        options.setdefault(_TIME_LIMIT_OPTION[cfg.name], cfg.time_limit_s)
+    if cfg.name in _GAP_OPTION:
+        options.setdefault(_GAP_OPTION[cfg.name], cfg.mip_gap)
+    t0 = time.perf_counter()
+    try:
+        results = opt.solve(m, load_solutions=False, tee=cfg.tee, options=options)
+    except Exception as exc:  # noqa: BLE001
+        return SolveResult("no_solution", None, None, None, time.perf_counter() - t0, None,
+                           f"solver '{cfg.name}' failed: {exc}")
+    secs = time.perf_counter() - t0
+    tc = results.solver.termination_condition
+    if tc in (TC.infeasible, TC.infeasibleOrUnbounded):
+        return SolveResult("infeasible", None, None, None, secs, None, "the model is infeasible")
+    has_sol = len(results.solution) > 0 and results.solution(0).status in (
+        SolutionStatus.optimal, SolutionStatus.feasible, SolutionStatus.bestSoFar, SolutionStatus.stoppedByLimit)
+    if not has_sol:
+        return SolveResult("no_solution", None, None, None, secs, None, f"no incumbent ({tc})")
+    m.solutions.load_from(results)
+    obj = pyo.value(next(m.component_objects(pyo.Objective, active=True)))
+    lb = results.problem.lower_bound
+    bound = float(lb) if lb is not None and math.isfinite(float(lb)) else None
+    status = "optimal" if tc == TC.optimal else "feasible"
+    if status == "optimal" and bound is None:
+        bound = obj
+    return SolveResult(status, obj, bound, _gap(obj, bound), secs, None, str(tc))
