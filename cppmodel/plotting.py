@@ -1,0 +1,93 @@
+"""Figures like the paper's: coverage maps (Figs. 5-10) and bar charts (Figs. 11-12).
+
+Maps are drawn in the instance's planning frame with y pointing up (the paper's figures
+use image axes, y down, so they appear mirrored top to bottom against ours).
+"""
+
+from __future__ import annotations
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import pandas as pd  # noqa: E402
+
+from cppmodel.pipeline import Run  # noqa: E402
+
+COLOURS = ["#d62728", "#2ca02c", "#1f77b4", "#ff7f0e", "#9467bd", "#8c564b", "#e377c2", "#17becf"]
+
+
+def plot_plan(run: Run, ax=None, title: str | None = None):
+    """Area, rows, each UAV's route in its own colour (return legs dotted), targets, launch."""
+    if ax is None:
+        _, ax = plt.subplots(figsize=(7, 5))
+    inst, plan = run.inst, run.plan
+    if inst.polygon is not None:
+        ring = list(inst.polygon) + [inst.polygon[0]]
+        ax.fill(*zip(*ring), color="#e8f1f8", zorder=0)
+        ax.plot(*zip(*ring), color="#4a6f8a", lw=1, zorder=1)
+        for h in inst.holes:
+            hr = list(h) + [h[0]]
+            ax.fill(*zip(*hr), color="white", zorder=1)
+            ax.plot(*zip(*hr), color="#4a6f8a", lw=0.8, zorder=1)
+    for r in run.sweep.rows:
+        ax.plot([r.start[0], r.end[0]], [r.start[1], r.end[1]], color="#bbbbbb", lw=3, zorder=2,
+                solid_capstyle="butt")
+    for u in plan.uavs:
+        if not u.route:
+            continue
+        c = COLOURS[(u.uav - 1) % len(COLOURS)]
+        pts = u.route
+        ax.plot(*zip(*pts[1:-1]), color=c, lw=1.6, zorder=3,
+                label=f"UAV {u.uav}: {u.time_min:.2f} min (delay {u.launch_delay_min:g})")
+        for leg in ((pts[0], pts[1]), (pts[-2], pts[-1])):
+            ax.plot(*zip(*leg), color=c, lw=1.0, ls=":", zorder=3)
+        ax.scatter(*zip(*pts[1:-1]), color=c, s=10, zorder=4)
+    for t in inst.targets:
+        ax.scatter([t.position[0]], [t.position[1]], marker="s", s=60, facecolor="none",
+                   edgecolor="red", lw=1.5, zorder=5)
+        ax.annotate(f"{t.priority}", t.position, textcoords="offset points", xytext=(5, 5),
+                    color="red", fontsize=8)
+    ax.scatter([inst.launch[0]], [inst.launch[1]], marker="*", s=160, color="gold",
+               edgecolor="black", zorder=6, label="launch point")
+    ax.set_aspect("equal")
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("y (m)")
+    ax.set_title(title or f"{inst.name}: {plan.method}, makespan {plan.makespan_min:.3f} min")
+    ax.legend(fontsize=7, loc="best")
+    return ax
+
+
+def plot_uav_times(tsz_uav: pd.DataFrame, island: str, ax=None):
+    """Fig. 11: per-UAV times of each method and fleet on one island."""
+    if ax is None:
+        _, ax = plt.subplots(figsize=(8, 4))
+    d = tsz_uav[tsz_uav.island == island]
+    d = d.assign(setting=d.method + "\n" + d.operators.astype(str) + " op/" + d.uavs.astype(str) + " UAV")
+    piv = d.pivot_table(index="setting", columns="uav", values="time_min", aggfunc="first")
+    piv.plot.bar(ax=ax, color=COLOURS[: piv.shape[1]], rot=0, width=0.8)
+    ax.set_ylabel("UAV time T_k (min)")
+    ax.set_xlabel("")
+    ax.set_title(f"{island}: per-UAV times (Fig. 11)")
+    ax.tick_params(axis="x", labelsize=6)
+    ax.legend(title="UAV", fontsize=7)
+    return ax
+
+
+def plot_ce(ce: pd.DataFrame, methods=("aco", "gd"), ax=None):
+    """Fig. 12: coverage efficiency CE (eq 12) of the proposed method vs ACO and GD."""
+    if ax is None:
+        _, ax = plt.subplots(figsize=(9, 4))
+    d = ce[ce.method.isin(methods)]
+    if d.empty:
+        ax.set_title("no CE rows for " + ", ".join(methods))
+        return ax
+    d = d.assign(setting=d.island + "\n" + d.uavs.astype(str) + " UAVs")
+    piv = d.pivot_table(index="setting", columns="method", values="ce", aggfunc="first", sort=False)
+    (100 * piv).plot.bar(ax=ax, rot=0, width=0.8)
+    ax.axhline(0, color="black", lw=0.8)
+    ax.set_ylabel("CE (%)  > 0: priority is faster")
+    ax.set_xlabel("")
+    ax.set_title("Coverage efficiency of the decomposition vs ACO and GD (Fig. 12)")
+    ax.tick_params(axis="x", labelsize=6)
+    return ax

@@ -1,0 +1,251 @@
+"""``cppmodel reproduce``: the paper's experiments on the four islands, as CSV and figures.
+
+The grid (islands, fleets, methods, seeds) is data: ``instances/reproduce.toml`` by
+default, or any file given with ``--grid``. Output (default ``results/``):
+
+- ``tsz.csv``: one row per run (island, uavs, operators, method, makespan_min, status,
+  gap, solve_seconds, seed, bound_min, ...);
+- ``ce.csv``: eq 12, ``CE = (T_x - T_0) / T_0`` with ``T_0`` the grid's baseline
+  (``priority``), per island, fleet and comparison method;
+- ``paper_vs_ours.csv``: each time the paper prints, the evaluation of its printed routes
+  where they are printed, and ours for the same setting;
+- ``turning_points.csv``, ``uav_times.csv``, ``targets.csv`` (detection times);
+- figures: ``map_*.png`` (Figs. 5-10), ``fig11_*.png`` (per-UAV times), ``fig12_ce.png``.
+Every file is written whole or not at all.
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+from pathlib import Path
+
+import pandas as pd
+
+from cppmodel.config import load_config
+from cppmodel.errors import InputError
+from cppmodel.instance import load_instance, read_toml
+from cppmodel.io import write_csv, write_figure
+from cppmodel.pipeline import METHODS, run
+
+DEFAULT_GRID = "instances/reproduce.toml"
+
+
+def default_grid() -> Path:
+    """``instances/reproduce.toml`` here, or beside the package in a checkout."""
+    for base in (Path.cwd(), Path(__file__).resolve().parent.parent):
+        p = base / DEFAULT_GRID
+        if p.is_file():
+            return p
+    raise InputError(f"no experiment grid found ({DEFAULT_GRID}); give one with --grid FILE.")
+
+
+def _methods(path, value, key):
+    if not isinstance(value, list) or not value or any(m not in METHODS for m in value):
+        raise InputError(f"{path}: key '{key}' must be a list of methods from {', '.join(METHODS)}.")
+    return list(value)
+
+
+def _fleet(path, f, key):
+    u, o = f.get("uavs"), f.get("operators", 1)
+    if not isinstance(u, int) or isinstance(u, bool) or u < 1 or not isinstance(o, int) or o < 1:
+        raise InputError(f"{path}: key '{key}' needs uavs and operators as positive integers.")
+    return u, o
+
+
+def load_grid(path: str | Path) -> dict:
+    """Validate an experiment grid file."""
+    path = Path(path)
+    g = read_toml(path, "grid")
+    for key in g:
+        if key not in ("methods", "seeds", "baseline", "fleets", "sweep", "islands"):
+            raise InputError(f"{path}: key '{key}' is not known; allowed: baseline, fleets, islands, methods, seeds, sweep.")
+    methods = _methods(path, g.get("methods", ["priority", "coverage"]), "methods")
+    seeds = g.get("seeds", [0])
+    if not isinstance(seeds, list) or not all(isinstance(s, int) and not isinstance(s, bool) for s in seeds):
+        raise InputError(f"{path}: key 'seeds' must be a list of integers.")
+    baseline = g.get("baseline", "priority")
+    if baseline not in METHODS:
+        raise InputError(f"{path}: key 'baseline' must be a method from {', '.join(METHODS)}.")
+    runs = []  # (uavs, operators, methods)
+    for i, f in enumerate(g.get("fleets", [])):
+        runs.append((*_fleet(path, f, f"fleets[{i}]"), methods))
+    sw = g.get("sweep")
+    if sw:
+        o = sw.get("operators", 1)
+        sm = _methods(path, sw.get("methods", methods), "sweep.methods")
+        for u in sw.get("uavs", []):
+            runs.append((*_fleet(path, {"uavs": u, "operators": o}, "sweep"), sm))
+    islands = g.get("islands")
+    if not isinstance(islands, list) or not islands:
+        raise InputError(f"{path}: key 'islands' must list at least one [[islands]] table.")
+    isl = []
+    for i, t in enumerate(islands):
+        if "instance" not in t or "name" not in t:
+            raise InputError(f"{path}: key 'islands[{i}]' needs name and instance.")
+        printed = []
+        for j, pr in enumerate(t.get("printed", [])):
+            u, o = _fleet(path, pr, f"islands[{i}].printed[{j}]")
+            printed.append({**pr, "uavs": u, "operators": o})
+        isl.append({"name": t["name"], "instance": path.parent / t["instance"],
+                    "printed_instance": path.parent / t["printed_instance"] if "printed_instance" in t else None,
+                    "printed": printed, "base": path.parent})
+    # one run per (fleet, method): merge the fleet list and the sweep
+    merged: dict[tuple[int, int], list[str]] = {}
+    for u, o, ms in runs:
+        cur = merged.setdefault((u, o), [])
+        cur += [m for m in ms if m not in cur]
+    if baseline not in methods:
+        methods = [baseline, *methods]
+    for key in merged:
+        if baseline not in merged[key]:
+            merged[key].insert(0, baseline)
+    return {"fleets": merged, "seeds": seeds, "baseline": baseline, "islands": isl,
+            "paper_fleets": [(u, o) for u, o, _ in runs[: len(g.get("fleets", []))]]}
+
+
+def _stochastic(method: str) -> bool:
+    return method.split("-")[0] in ("aco", "gd")
+
+
+def reproduce(out: str = "results", config: str | None = None, seed: int | None = None,
+              grid: str | None = None, quiet: bool = False) -> int:
+    """Run the grid and write every table and figure; print a summary table."""
+    cfg = load_config(config)
+    g = load_grid(grid or default_grid())
+    seeds = [seed] if seed is not None else g["seeds"]
+    out = Path(out)
+    tsz, ce_rows, tps, uav_rows, tgt_rows, maps = [], [], [], [], [], []
+    jobs = []
+    for isl in g["islands"]:
+        inst0 = load_instance(isl["instance"])
+        for (u, o), methods in g["fleets"].items():
+            for m in methods:
+                if m in ("priority", "priority-exact", "aco-priority", "gd-priority") and not inst0.targets:
+                    continue
+                for s in (seeds if _stochastic(m) else [None]):
+                    jobs.append((isl, inst0, u, o, m, s))
+    t_start = time.perf_counter()
+    results = {}
+    for n, (isl, inst0, u, o, m, s) in enumerate(jobs, start=1):
+        inst = inst0.with_fleet(u, o)
+        r = run(inst, m, cfg, seed=s or 0)
+        p = r.plan
+        results[isl["name"], u, o, m, s] = r
+        key = {"island": isl["name"], "uavs": u, "operators": o, "method": m}
+        tsz.append({**key, "makespan_min": p.makespan_min, "status": p.status, "gap": p.gap,
+                    "solve_seconds": round(p.solve_seconds, 4), "seed": s, "bound_min": p.bound_min,
+                    "rows": r.graph.n_rows, "synthetic": inst.synthetic, "instance": str(isl["instance"])})
+        for uv in p.uavs:
+            uav_rows.append({**key, "seed": s, "uav": uv.uav, "launch_delay_min": uv.launch_delay_min,
+                             "flight_min": uv.flight_min, "time_min": uv.time_min, "rows": " ".join(map(str, uv.rows))})
+        for t in p.targets:
+            tgt_rows.append({**key, "seed": s, "target": t.name, "priority": t.priority, "row": t.row,
+                             "uav": t.uav, "detection_time_min": t.detection_time_min})
+        if p.has_routes:
+            from cppmodel.report import turning_points
+
+            tps.append(turning_points(r, island=isl["name"], uavs=u, operators=o, method=m, seed=s))
+        if not quiet:
+            mk = "-" if p.makespan_min is None else f"{p.makespan_min:.4f}"
+            print(f"[{n}/{len(jobs)}] {isl['name']}, {u} UAVs/{o} op: {m:<15} {p.status:<9} {mk:>9} min "
+                  f"({p.solve_seconds:.2f} s)", file=sys.stderr)
+    tsz_df = pd.DataFrame(tsz)
+    # eq 12
+    base = g["baseline"]
+    for (name, u, o, m, s), r in results.items():
+        if m == base:
+            continue
+        b = results.get((name, u, o, base, None))
+        if b is None or not b.plan.has_routes or not r.plan.has_routes:
+            continue
+        t0, tx = b.plan.makespan_min, r.plan.makespan_min
+        ce_rows.append({"island": name, "uavs": u, "operators": o, "method": m, "t0_min": t0, "tx_min": tx,
+                        "ce": (tx - t0) / t0, "seed": s})
+    ce_df = pd.DataFrame(ce_rows, columns=["island", "uavs", "operators", "method", "t0_min", "tx_min", "ce", "seed"])
+    pvo = _paper_vs_ours(g, results, cfg)
+    write_csv(out / "tsz.csv", tsz_df)
+    write_csv(out / "ce.csv", ce_df)
+    write_csv(out / "paper_vs_ours.csv", pvo)
+    write_csv(out / "turning_points.csv", pd.concat(tps, ignore_index=True) if tps else pd.DataFrame())
+    uav_df = pd.DataFrame(uav_rows)
+    write_csv(out / "uav_times.csv", uav_df)
+    write_csv(out / "targets.csv", pd.DataFrame(tgt_rows))
+    _figures(out, g, results, uav_df, ce_df)
+    if not quiet:
+        _print_summary(tsz_df, ce_df, pvo, time.perf_counter() - t_start, out)
+    return 0
+
+
+def _paper_vs_ours(g, results, cfg) -> pd.DataFrame:
+    from cppmodel.evaluate import evaluate, read_plan
+
+    rows = []
+    for isl in g["islands"]:
+        for pr in isl["printed"]:
+            u, o, m = pr["uavs"], pr["operators"], pr.get("method", "priority")
+            evaluated = None
+            if pr.get("routes") and isl["printed_instance"] is not None:
+                pinst = load_instance(isl["printed_instance"]).with_fleet(u, o)
+                rep = evaluate(pinst, read_plan(isl["base"] / pr["routes"]), operators=o)
+                evaluated = rep["makespan_min"]
+            r = results.get((isl["name"], u, o, m, None))
+            ours = r.plan.makespan_min if r is not None else run(load_instance(isl["instance"]).with_fleet(u, o), m, cfg).plan.makespan_min
+            on_printed = None
+            if isl["printed_instance"] is not None:
+                on_printed = run(load_instance(isl["printed_instance"]).with_fleet(u, o), m, cfg).plan.makespan_min
+            ex = results.get((isl["name"], u, o, "priority-exact" if m == "priority" else "coverage", None))
+            rows.append({"island": isl["name"], "experiment": pr["experiment"], "printed_min": pr["printed_min"],
+                         "printed_routes_evaluated_min": evaluated, "ours_min": ours, "method": m, "uavs": u,
+                         "operators": o, "ours_on_printed_rows_min": on_printed,
+                         "proven_optimum_min": ex.plan.makespan_min if ex is not None else None})
+    return pd.DataFrame(rows, columns=["island", "experiment", "printed_min", "printed_routes_evaluated_min",
+                                       "ours_min", "method", "uavs", "operators", "ours_on_printed_rows_min",
+                                       "proven_optimum_min"])
+
+
+def _slug(s: str) -> str:
+    return "".join(c if c.isalnum() else "_" for c in s.split(" (")[0].lower()).strip("_")
+
+
+def _figures(out: Path, g, results, uav_df: pd.DataFrame, ce_df: pd.DataFrame) -> None:
+    import matplotlib.pyplot as plt
+
+    from cppmodel.plotting import plot_ce, plot_plan, plot_uav_times
+
+    wanted = [(u, o, "priority") for u, o in g["paper_fleets"]] + [(3, 2, "uniform"), (2, 1, "coverage")]
+    for isl in g["islands"]:
+        for u, o, m in wanted:
+            r = results.get((isl["name"], u, o, m, None))
+            if r is None or not r.plan.has_routes:
+                continue
+            fig, ax = plt.subplots(figsize=(7, 5))
+            plot_plan(r, ax, f"{isl['name']}: {m}, {o} operator(s), {u} UAVs, {r.plan.makespan_min:.3f} min")
+            write_figure(out / f"map_{_slug(isl['name'])}_{m}_{o}op_{u}uav.png", fig)
+            plt.close(fig)
+        if not uav_df.empty:
+            fleets = set(g["paper_fleets"])
+            d = uav_df[[(a, b) in fleets for a, b in zip(uav_df.uavs, uav_df.operators)]]
+            d = d[d.method.isin(["priority", "priority-exact", "uniform", "coverage"])]
+            if not d[d.island == isl["name"]].empty:
+                fig, ax = plt.subplots(figsize=(9, 4))
+                plot_uav_times(d, isl["name"], ax)
+                write_figure(out / f"fig11_{_slug(isl['name'])}.png", fig)
+                plt.close(fig)
+    if not ce_df.empty:
+        fig, ax = plt.subplots(figsize=(10, 4))
+        plot_ce(ce_df.groupby(["island", "uavs", "operators", "method"], sort=False, as_index=False)["ce"].median(),
+                methods=("aco-priority", "gd-priority", "aco", "gd"), ax=ax)
+        write_figure(out / "fig12_ce.png", fig)
+        plt.close(fig)
+
+
+def _print_summary(tsz: pd.DataFrame, ce: pd.DataFrame, pvo: pd.DataFrame, secs: float, out: Path) -> None:
+    t = tsz.groupby(["island", "uavs", "operators", "method"], sort=False)["makespan_min"].median().unstack("method")
+    with pd.option_context("display.width", 200, "display.max_columns", 20, "display.precision", 4):
+        print("T_sz (makespan, min; median over seeds):")
+        print(t.to_string())
+        if not pvo.empty:
+            print("\nPaper vs ours (min):")
+            print(pvo[["island", "experiment", "printed_min", "printed_routes_evaluated_min", "ours_min"]].to_string(index=False))
+    print(f"\n{len(tsz)} runs in {secs:.1f} s; tables and figures in {out}/")
