@@ -3,17 +3,20 @@
 Two rules choose a target's search row (instance ``options.target_rule`` or config
 ``priority.target_rule``):
 
-``footprint`` (the default)
-    the row whose footprint strip contains the target (the row nearest to it), entered
-    at the end nearest the target. Flying that row is what actually images the target.
-``paper``
+``paper`` (the default)
     the paper's rule: the turning point nearest the target, ``n = argmin dis(n_i, O)``,
     and its row, entered at that turning point.
+``footprint``
+    the row whose footprint strip contains the target (the row nearest to it), entered
+    at the end nearest the target. Flying that row is what actually images the target.
 
-Why ``footprint`` is the default: the paper's rule can choose a row that never sees the
-target. On Hongxiu the command post (1500, 600) is nearest to e-left (394 m away), but
-row e's strip passes more than 300 m from it; the footprint rule gives row b, whose
-strip contains it. On Jinghong both rules give row H from H-left.
+Why ``paper`` is the default: it is the method we reproduce, and its printed plans follow
+it (Hongxiu, 2 operators/3 UAVs: rows b and c flown first from their left ends; our
+decomposition then finds the printed 10.983 min). Why ``footprint`` exists: the paper's
+rule can choose a row that never sees the target. On Hongxiu the command post
+(1500, 600) is nearest to e-left (394 m away), yet row e's strip passes far from it; the
+footprint rule gives row b, whose strip contains it. On Jinghong both rules give row H
+from H-left. Detection times are only meaningful under ``footprint``.
 
 The detection time of a target is when the UAV flying its search row passes the point
 of that row nearest the target: launch delay plus flight up to that point.
