@@ -68,6 +68,8 @@ def plan_problems(plan: Plan, graph: Graph, tol_m: float = TOL_M) -> list[str]:
             flown[r] = flown.get(r, 0) + 1
         if [r for r, _ in rows_here] != list(u.rows) or [v for _, v in rows_here] != list(u.reversed):
             problems.append(f"UAV {k}'s rows {list(u.rows)} do not match its route")
+        if k > graph.uavs:
+            continue  # already reported: the fleet has no speed or delay for this UAV
         # times from coordinates
         flight = 0.0
         for p, q in zip(pts, pts[1:]):

@@ -50,7 +50,10 @@ def validate_area(inst: Instance) -> None:
     """Reject self-intersecting or degenerate areas, stray holes and targets outside."""
     shell = Polygon(inst.polygon)
     if not shell.is_valid or shell.area <= 1e-9:
-        why = explain_validity(shell) if shell.area > 1e-9 else "it has no area (its points are collinear or repeated)"
+        # a bow-tie's signed areas cancel (area 0) although its points span an area:
+        # judge degeneracy by the convex hull, so a crossing is reported as a crossing
+        degenerate = shell.convex_hull.area <= 1e-9
+        why = "it has no area (its points are collinear or repeated)" if degenerate else explain_validity(shell)
         raise InputError(f"{inst.path}: key 'area.polygon' must be a simple polygon; {why}.")
     for i, hole in enumerate(inst.holes):
         hp = Polygon(hole)

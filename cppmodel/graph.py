@@ -120,7 +120,11 @@ class Graph:
         out.append(";")
         v = self.uniform_speed()
         if v is not None:
-            out.append(f"param V default {v!r} ;")
+            # Pyomo's .dat parser rejects a default with an empty table ("param V default
+            # v ;" and "... := ;" both fail), so one entry is written out with it.
+            out.append(f"param V default {v!r} :=")
+            out.append(f"  1 1 1 {v!r}")
+            out.append(";")
         else:
             out.append("param V :=")
             out += [f"  {i + 1} {j + 1} {k + 1} {float(self.speeds[k, i, j])!r}"

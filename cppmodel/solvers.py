@@ -104,6 +104,8 @@ def _solve_highs(m, cfg: SolverConfig, warm_start: bool) -> SolveResult:
                            f"HiGHS failed: {exc}")
     secs = time.perf_counter() - t0
     obj, bound = res.best_feasible_objective, res.best_objective_bound
+    if bound is not None and not math.isfinite(bound):
+        bound = None  # HiGHS reports -inf when it has no bound yet: that is "no bound"
     nodes = None
     try:
         info = opt._solver_model.getInfo()
