@@ -78,7 +78,8 @@ def cmd_solve(args) -> int:
     if args.export:
         from cppmodel.export import export_plan
 
-        export_plan(d, args.export, args.out or ".", origin=_origin(args.origin))
+        export_plan(d, args.export, args.out or ".", origin=_origin(args.origin),
+                    plan_name=f"{Path(inst.path).stem}_{args.method}")
     if args.json:
         _print_json(d)
     else:
@@ -107,12 +108,26 @@ def cmd_evaluate(args) -> int:
 
 
 def cmd_dat(args) -> int:
+    from cppmodel.config import load_config
+    from cppmodel.datfile import dat_text
     from cppmodel.geometry import generate_rows
     from cppmodel.graph import build_graph
     from cppmodel.io import write_text
 
     inst = _load(args)
-    text = build_graph(inst, generate_rows(inst).rows).to_dat()
+    rows = generate_rows(inst).rows
+    graph = build_graph(inst, rows)
+    if args.model == "priority":
+        from cppmodel.decomposition import decomposition_data
+        from cppmodel.pipeline import target_rule
+        from cppmodel.targets import priority_rows
+
+        cfg = load_config(args.config)
+        prio = priority_rows(inst, rows, target_rule(inst, cfg), cfg.max_targets_per_uav)
+        data, _ = decomposition_data(graph, prio, cfg)
+        text = dat_text(data, f"cppmodel decomposition data for models/priority.py: {inst.name}")
+    else:
+        text = graph.to_dat()
     if args.output:
         write_text(args.output, text)
     else:
@@ -183,8 +198,10 @@ def build_parser() -> argparse.ArgumentParser:
     e.add_argument("--json", action="store_true")
     e.set_defaults(func=cmd_evaluate)
 
-    d = sub.add_parser("dat", help="write the Pyomo .dat file of an instance for models/coverage.py")
+    d = sub.add_parser("dat", help="write the Pyomo .dat file of an instance for a model in models/")
     d.add_argument("instance")
+    d.add_argument("--model", default="coverage", choices=("coverage", "priority"))
+    d.add_argument("--config", help="TOML config (target rule, targets per UAV) for --model priority")
     d.add_argument("--uavs", type=int)
     d.add_argument("--operators", type=int)
     d.add_argument("-o", "--output")

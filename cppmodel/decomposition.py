@@ -94,6 +94,46 @@ def region_parts(graph: Graph, k: int, block: range, prio: PriorityRows | None,
     return {"chain": chain, "ways": ways}
 
 
+def decomposition_data(graph: Graph, prio: PriorityRows | None, cfg: Config) -> tuple[dict, dict]:
+    """Pyomo's data dict for ``models/priority.py``, and the routes behind each entry.
+
+    Returns ``(data, parts)``: ``data`` in the plain-dict form ``{None: {...}}``;
+    ``parts[b, k]["ways"][w][3]`` is the sequence of region b flown by UAV k joined by way w.
+    """
+    R, M = graph.n_rows, graph.uavs
+    blocks = [range(a, b) for a in range(R) for b in range(a + 1, R + 1)]
+    hks: dict[bytes, _HeldKarp | None] = {}
+    parts = {}
+    for k in range(M):
+        key = graph.times[k].tobytes()
+        if key not in hks:
+            hks[key] = _HeldKarp(np.asarray(graph.times[k]), R) if R <= cfg.exact_max_rows else None
+        for bi, blk in enumerate(blocks):
+            p = region_parts(graph, k, blk, prio, hks[key])
+            if p is not None:
+                parts[bi, k + 1] = p
+    K = list(range(1, M + 1))
+    B = sorted({bi for bi, _ in parts})
+    data = {"K": {None: K}, "B": {None: B}, "R": {None: list(range(R))},
+            "d": {k: graph.delay(k) for k in K}, "covers": {}, "T_chain": {}, "T_Gq": {}, "T_Gv1": {},
+            "T_link": {}}
+    for bi in B:
+        for r in blocks[bi]:
+            data["covers"][bi, r] = 1
+        for k in K:
+            p = parts.get((bi, k))
+            data["T_chain"][bi, k] = p["chain"] if p else _PRICED_OUT
+            for w in (1, 2):
+                tq, tv, link, _ = p["ways"][w] if p else (0.0, 0.0, 0.0, None)
+                data["T_Gq"][bi, k, w], data["T_Gv1"][bi, k, w], data["T_link"][bi, k, w] = tq, tv, link
+    if graph.max_flight_time_min is not None:
+        data["T_flight"] = {None: graph.max_flight_time_min}
+    return {None: data}, parts
+
+
+_PRICED_OUT = 1e6  # the time of a region a UAV may not own (a UAV-specific limit)
+
+
 def solve_priority(graph: Graph, prio: PriorityRows | None, cfg: Config, *,
                    instance: str = "") -> Plan:
     """The decomposition plan: regions, owners and join ways chosen by models/priority.py."""
@@ -102,43 +142,13 @@ def solve_priority(graph: Graph, prio: PriorityRows | None, cfg: Config, *,
     from cppmodel.milp import load_model
 
     t0 = time.perf_counter()
-    R, M = graph.n_rows, graph.uavs
-    blocks = [range(a, b) for a in range(R) for b in range(a + 1, R + 1)]
-    hks = {}
-    data = {"K": list(range(1, M + 1)), "B": list(range(len(blocks))), "R": list(range(R)),
-            "covers": {}, "d": {}, "T_chain": {}, "T_Gq": {}, "T_Gv1": {}, "T_link": {}}
-    parts = {}
-    for k in range(M):
-        data["d"][k + 1] = graph.delay(k + 1)
-        key = graph.times[k].tobytes()
-        if key not in hks:
-            hks[key] = _HeldKarp(np.asarray(graph.times[k]), R) if R <= cfg.exact_max_rows else None
-        for bi, blk in enumerate(blocks):
-            p = region_parts(graph, k, blk, prio, hks[key])
-            if p is None:
-                continue
-            parts[bi, k + 1] = p
-    allowed = {bi for bi, _ in parts}
-    data["B"] = sorted(allowed)
-    big = 1e6  # a region a UAV may not own (too many targets) is priced out
-    for bi in data["B"]:
-        for r in blocks[bi]:
-            data["covers"][bi, r] = 1
-        for k in data["K"]:
-            p = parts.get((bi, k))
-            data["T_chain"][bi, k] = p["chain"] if p else big
-            for w in (1, 2):
-                tq, tv, link, _ = p["ways"][w] if p else (0.0, 0.0, 0.0, None)
-                data["T_Gq"][bi, k, w], data["T_Gv1"][bi, k, w], data["T_link"][bi, k, w] = tq, tv, link
-    pdata = {key: ({None: v} if isinstance(v, list) else v) for key, v in data.items()}
-    if graph.max_flight_time_min is not None:
-        pdata["T_flight"] = {None: graph.max_flight_time_min}
-    pdata = {None: pdata}
+    M = graph.uavs
+    pdata, parts = decomposition_data(graph, prio, cfg)
     m = load_model("priority").create_instance(pdata)
     build = time.perf_counter() - t0
     res = solve(m, cfg.solver)
-    stats = {"regions": len(data["B"]), "build_seconds": build, "nodes": res.nodes}
-    if res.status in ("infeasible", "no_solution") or (res.objective is not None and res.objective >= big / 2):
+    stats = {"regions": len(pdata[None]["B"][None]), "build_seconds": build, "nodes": res.nodes}
+    if res.status in ("infeasible", "no_solution") or (res.objective is not None and res.objective >= _PRICED_OUT / 2):
         why = res.message
         if prio is not None and prio.max_per_uav is not None:
             why = (f"no decomposition into {M} regions gives each UAV at most {prio.max_per_uav} targets"

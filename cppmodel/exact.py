@@ -232,10 +232,28 @@ def solve_exact(graph: Graph, *, instance: str = "", prio: PriorityRows | None =
                 raise AssertionError("partition reconstruction failed")
             sub = (sub - 1) & rest
         rest ^= masks[k - 1]
+    masks = _used_first(graph, tours.cls, masks)
     seqs = [tours.sequence(k, masks[k]) for k in range(M)]
     return make_plan(graph, seqs, instance=instance, method=method, status="optimal",
                      bound_min=best, solve_seconds=time.perf_counter() - t0, solver="dp",
                      stats={"states": int(len(S)) * M + (1 << R) * 2 * R})
+
+
+def _used_first(graph: Graph, cls: list[int], masks: list[int]) -> list[int]:
+    """Among interchangeable UAVs (same delay, same speeds), give the rows to the first ones.
+
+    They cost the same, so the optimum is unchanged; plans then never show UAV 3 idle
+    while UAV 4, launched in the same batch, flies.
+    """
+    out = list(masks)
+    groups: dict[tuple[float, int], list[int]] = {}
+    for k in range(graph.uavs):
+        groups.setdefault((graph.delay(k + 1), cls[k]), []).append(k)
+    for ks in groups.values():
+        used = [out[k] for k in ks if out[k]] + [0] * sum(1 for k in ks if not out[k])
+        for k, m in zip(ks, used):
+            out[k] = m
+    return out
 
 
 def _why_infeasible(graph: Graph, tours: _Tours, cost: list[np.ndarray], prio) -> str:

@@ -105,32 +105,10 @@ class Graph:
 
     def to_dat(self) -> str:
         """The same data as a Pyomo ``.dat`` file, for ``pyomo solve models/coverage.py``."""
-        n, m = self.n_nodes, self.uavs
-        out = [
-            "# cppmodel turning-point graph: node 1 = launch point, (2r+2, 2r+3) = row r's ends",
-            f"param N := {n} ;",
-            f"param M := {m} ;",
-            f"param O := {self.operators} ;",
-            f"param t_s := {self.setup_time_min!r} ;",
-        ]
-        if self.max_flight_time_min is not None:
-            out.append(f"param T_flight := {self.max_flight_time_min!r} ;")
-        out.append("param C :=")
-        out += [f"  {i + 1} {j + 1} {float(self.C[i, j])!r}" for i in range(n) for j in range(n)]
-        out.append(";")
-        v = self.uniform_speed()
-        if v is not None:
-            # Pyomo's .dat parser rejects a default with an empty table ("param V default
-            # v ;" and "... := ;" both fail), so one entry is written out with it.
-            out.append(f"param V default {v!r} :=")
-            out.append(f"  1 1 1 {v!r}")
-            out.append(";")
-        else:
-            out.append("param V :=")
-            out += [f"  {i + 1} {j + 1} {k + 1} {float(self.speeds[k, i, j])!r}"
-                    for k in range(m) for i in range(n) for j in range(n)]
-            out.append(";")
-        return "\n".join(out) + "\n"
+        from cppmodel.datfile import dat_text
+
+        return dat_text(self.to_pyomo_data(),
+                        "cppmodel turning-point graph: node 1 = launch point, (2r+2, 2r+3) = row r's ends")
 
 
 def build_graph(inst: Instance, rows: tuple[Row, ...] | list[Row]) -> Graph:

@@ -117,6 +117,8 @@ def make_plan(graph: Graph, sequences: Sequence[Sequence_], *, instance: str, me
     gap = None
     if bound_min is not None and makespan > 0:
         gap = max(0.0, (makespan - bound_min) / makespan)
+        if gap < 1e-12:  # the same number summed in another order
+            gap = 0.0
     return Plan(instance, method, status, makespan, bound_min, gap, solve_seconds, uavs,
                 solver, (), message, dict(stats or {}))
 

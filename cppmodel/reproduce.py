@@ -9,7 +9,8 @@ default, or any file given with ``--grid``. Output (default ``results/``):
   (``priority``), per island, fleet and comparison method;
 - ``paper_vs_ours.csv``: each time the paper prints, the evaluation of its printed routes
   where they are printed, and ours for the same setting;
-- ``turning_points.csv``, ``uav_times.csv``, ``targets.csv`` (detection times);
+- ``rows.csv`` (section 2.1 per island: angle, h_min, N_l, d_l, each row's ends),
+  ``turning_points.csv``, ``uav_times.csv``, ``targets.csv`` (detection times);
 - figures: ``map_*.png`` (Figs. 5-10), ``fig11_*.png`` (per-UAV times), ``fig12_ce.png``.
 Every file is written whole or not at all.
 """
@@ -126,6 +127,7 @@ def reproduce(out: str = "results", config: str | None = None, seed: int | None 
                 for s in (seeds if _stochastic(m) else [None]):
                     jobs.append((isl, inst0, u, o, m, s))
     t_start = time.perf_counter()
+    rows_df = _rows_table(g)
     results = {}
     for n, (isl, inst0, u, o, m, s) in enumerate(jobs, start=1):
         inst = inst0.with_fleet(u, o)
@@ -164,6 +166,7 @@ def reproduce(out: str = "results", config: str | None = None, seed: int | None 
                         "ce": (tx - t0) / t0, "seed": s})
     ce_df = pd.DataFrame(ce_rows, columns=["island", "uavs", "operators", "method", "t0_min", "tx_min", "ce", "seed"])
     pvo = _paper_vs_ours(g, results, cfg)
+    write_csv(out / "rows.csv", rows_df)
     write_csv(out / "tsz.csv", tsz_df)
     write_csv(out / "ce.csv", ce_df)
     write_csv(out / "paper_vs_ours.csv", pvo)
@@ -175,6 +178,22 @@ def reproduce(out: str = "results", config: str | None = None, seed: int | None 
     if not quiet:
         _print_summary(tsz_df, ce_df, pvo, time.perf_counter() - t_start, out)
     return 0
+
+
+def _rows_table(g) -> pd.DataFrame:
+    """Section 2.1 per island: sweep angle, h_min, N_l, d_l and every row's turning points."""
+    from cppmodel.geometry import generate_rows
+
+    out = []
+    for isl in g["islands"]:
+        inst = load_instance(isl["instance"])
+        s = generate_rows(inst)
+        for i, r in enumerate(s.rows):
+            (sx, sy), (ex, ey) = inst.to_output([r.start, r.end])
+            out.append({"island": isl["name"], "row": i, "start_x": sx, "start_y": sy, "end_x": ex, "end_y": ey,
+                        "length_m": r.length, "sweep_angle_deg": s.sweep_angle_deg, "h_min_m": s.h_min_m,
+                        "n_rows": s.n_rows, "spacing_m": s.spacing_m, "footprint_m": s.footprint_m})
+    return pd.DataFrame(out)
 
 
 def _paper_vs_ours(g, results, cfg) -> pd.DataFrame:

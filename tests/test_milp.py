@@ -179,3 +179,25 @@ def test_priority_model_instantiates_with_decomposition_data():
     assert plan_problems(plan, g) == [] and targets_first_ok(plan, prio) == []
     # the model's objective is eqs 10-11's T_sz, which the recomputed makespan equals
     assert plan.stats["model_objective"] == pytest.approx(plan.makespan_min, abs=1e-6)
+
+
+@pytest.mark.skipif(shutil.which("pyomo") is None, reason="the pyomo command is not installed")
+def test_pyomo_solve_priority_model_on_cppmodel_dat(tmp_path):
+    """`pyomo solve models/priority.py` on `cppmodel dat --model priority` finds the decomposition's T_sz."""
+    from conftest import ROOT
+
+    from cppmodel.config import Config
+    from cppmodel.pipeline import run
+
+    inst_path = ROOT / "instances" / "hongxiu.toml"
+    dat = tmp_path / "hx_priority.dat"
+    proc = cli("dat", inst_path, "--model", "priority", "-o", dat)
+    assert proc.returncode == 0, proc.stderr
+    res = subprocess.run(["pyomo", "solve", str(ROOT / "models" / "priority.py"), str(dat), "--solver=highs",
+                          "--json", "--save-results=results.json"],
+                         capture_output=True, text=True, cwd=tmp_path, timeout=120)
+    assert res.returncode == 0, res.stdout + res.stderr
+    results = json.loads((tmp_path / "results.json").read_text())
+    assert results["Solver"][0]["Termination condition"] == "optimal"
+    plan = run(load_instance(inst_path), "priority", Config()).plan
+    assert results["Problem"][0]["Upper bound"] == pytest.approx(plan.makespan_min, abs=1e-6)

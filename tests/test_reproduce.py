@@ -53,7 +53,7 @@ instance = "{inst / 'middle_reef.toml'}"
 
 def test_files_written(results):
     """Every table and the figures exist."""
-    for name in ["tsz.csv", "ce.csv", "paper_vs_ours.csv", "turning_points.csv", "uav_times.csv", "targets.csv",
+    for name in ["rows.csv", "tsz.csv", "ce.csv", "paper_vs_ours.csv", "turning_points.csv", "uav_times.csv", "targets.csv",
                  "fig12_ce.png", "map_jinghong_priority_2op_3uav.png", "fig11_jinghong.png"]:
         assert (results / name).is_file() and (results / name).stat().st_size > 0, name
     assert not list(results.glob(".*.tmp")), "a temporary file was left behind"
