@@ -11,6 +11,7 @@ default, or any file given with ``--grid``. Output (default ``results/``):
   where they are printed, and ours for the same setting;
 - ``rows.csv`` (section 2.1 per island: angle, h_min, N_l, d_l, each row's ends),
   ``turning_points.csv``, ``uav_times.csv``, ``targets.csv`` (detection times);
+- ``summary.md``: the tables above as Markdown (the README's);
 - figures: ``map_*.png`` (Figs. 5-10), ``fig11_*.png`` (per-UAV times), ``fig12_ce.png``.
 Every file is written whole or not at all.
 """
@@ -26,7 +27,7 @@ import pandas as pd
 from cppmodel.config import load_config
 from cppmodel.errors import InputError
 from cppmodel.instance import load_instance, read_toml
-from cppmodel.io import write_csv, write_figure
+from cppmodel.io import write_csv, write_figure, write_text
 from cppmodel.pipeline import METHODS, run
 
 DEFAULT_GRID = "instances/reproduce.toml"
@@ -175,6 +176,7 @@ def reproduce(out: str = "results", config: str | None = None, seed: int | None 
     write_csv(out / "uav_times.csv", uav_df)
     write_csv(out / "targets.csv", pd.DataFrame(tgt_rows))
     _figures(out, g, results, uav_df, ce_df)
+    write_text(out / "summary.md", _markdown(g, tsz_df, ce_df, pvo, pd.DataFrame(tgt_rows)))
     if not quiet:
         _print_summary(tsz_df, ce_df, pvo, time.perf_counter() - t_start, out)
     return 0
@@ -257,6 +259,50 @@ def _figures(out: Path, g, results, uav_df: pd.DataFrame, ce_df: pd.DataFrame) -
                 methods=("aco-priority", "gd-priority", "aco", "gd"), ax=ax)
         write_figure(out / "fig12_ce.png", fig)
         plt.close(fig)
+
+
+def _md_table(header: list[str], rows: list[list]) -> str:
+    fmt = [" | ".join(header), " | ".join("---" for _ in header)]
+    for r in rows:
+        fmt.append(" | ".join("" if v is None or (isinstance(v, float) and v != v) else
+                              (f"{v:.4f}" if isinstance(v, float) else str(v)) for v in r))
+    return "\n".join(f"| {line} |" for line in fmt)
+
+
+def _markdown(g, tsz: pd.DataFrame, ce: pd.DataFrame, pvo: pd.DataFrame, tgt: pd.DataFrame) -> str:
+    """The README's tables: per island and paper fleet, the methods, the printed time, detection times."""
+    med = tsz.groupby(["island", "uavs", "operators", "method"])["makespan_min"].median()
+    printed = {(r.island, r.uavs, r.operators, r.method): r.printed_min for r in pvo.itertuples()}
+    methods = ["priority", "priority-exact", "coverage", "uniform", "aco", "gd", "aco-priority", "gd-priority"]
+    rows = []
+    for isl in g["islands"]:
+        for u, o in g["paper_fleets"]:
+            cells = [med.get((isl["name"], u, o, m)) for m in methods]
+            pr = printed.get((isl["name"], u, o, "priority"))
+            det = ""
+            if not tgt.empty:
+                d = tgt[(tgt.island == isl["name"]) & (tgt.uavs == u) & (tgt.operators == o) & (tgt.method == "priority")]
+                det = "; ".join(f"{t.priority}: {t.detection_time_min:.2f}" for t in d.itertuples())
+            rows.append([isl["name"], f"{o}/{u}", *cells, pr, det])
+    out = ["T_sz, makespan (min), O operators / M UAVs; printed = the paper's priority time; "
+           "detection = each target's detection time (min) under priority\n",
+           _md_table(["island", "O/M", *methods, "printed", "detection (priority)"], rows)]
+    if not ce.empty:
+        cm = ce.groupby(["island", "uavs", "operators", "method"])["ce"].median()
+        comp = [m for m in methods if m != g["baseline"]]
+        rows = []
+        for isl in g["islands"]:
+            for (u, o) in g["fleets"]:
+                vals = [cm.get((isl["name"], u, o, m)) for m in comp]
+                if any(v is not None for v in vals):
+                    rows.append([isl["name"], f"{o}/{u}", *("" if v is None else f"{100 * v:+.1f} %" for v in vals)])
+        out += ["\n\nCE (eq 12) = (T_x - T_0) / T_0, T_0 = " + g["baseline"] + "\n", _md_table(["island", "O/M", *comp], rows)]
+    if not pvo.empty:
+        out += ["\n\nPaper vs ours (min)\n", _md_table(
+            ["island", "experiment", "printed", "printed routes, evaluated", "ours", "ours on the printed rows"],
+            [[r.island, r.experiment, r.printed_min, r.printed_routes_evaluated_min, r.ours_min,
+              r.ours_on_printed_rows_min] for r in pvo.itertuples()])]
+    return "".join(out) + "\n"
 
 
 def _print_summary(tsz: pd.DataFrame, ce: pd.DataFrame, pvo: pd.DataFrame, secs: float, out: Path) -> None:
