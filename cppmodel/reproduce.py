@@ -39,7 +39,8 @@ def default_grid() -> Path:
         p = base / DEFAULT_GRID
         if p.is_file():
             return p
-    raise InputError(f"no experiment grid found ({DEFAULT_GRID}); give one with --grid FILE.")
+    raise InputError(f"no experiment grid found ({DEFAULT_GRID}): run reproduce from a cppmodel checkout, "
+                     f"where the grid and the instances live, or give one with --grid FILE.")
 
 
 def _methods(path, value, key):
