@@ -23,22 +23,32 @@ TOL_MIN = 1e-6  # minutes
 TOL_M = 1e-6    # metres
 
 
+def node_of(graph: Graph, p, tol_m: float = TOL_M) -> int | None:
+    """The node of ``graph`` within ``tol_m`` of point ``p``, or None."""
+    for i in range(graph.n_nodes):
+        if math.dist(p, graph.points[i]) <= tol_m:
+            return i
+    return None
+
+
+def route_rows(graph: Graph, inner, tol_m: float = TOL_M) -> tuple[list[tuple[int, bool]], list[tuple]]:
+    """The oriented rows that consecutive pairs of turning points fly, and the pairs that are no row."""
+    rows, bad = [], []
+    for a, b in zip(inner[0::2], inner[1::2]):
+        ia, ib = node_of(graph, a, tol_m), node_of(graph, b, tol_m)
+        if ia is None or ib is None or ia == 0 or ib == 0 or (ia - 1) // 2 != (ib - 1) // 2 or ia == ib:
+            bad.append((a, b))
+            continue
+        rows.append(((ia - 1) // 2, ia > ib))
+    return rows, bad
+
+
 def plan_problems(plan: Plan, graph: Graph, tol_m: float = TOL_M) -> list[str]:
     """Every way ``plan`` breaks the rules of eqs 3-9 (empty when it is valid)."""
     if not plan.has_routes:
         return []
     problems: list[str] = []
     launch = graph.launch
-    ends = {}
-    for r in range(graph.n_rows):
-        a, b = graph.row_nodes(r)
-        ends[r] = (tuple(graph.points[a]), tuple(graph.points[b]))
-
-    def node_of(p) -> int | None:
-        for i in range(graph.n_nodes):
-            if math.dist(p, graph.points[i]) <= tol_m:
-                return i
-        return None
 
     flown: dict[int, int] = {}
     if len(plan.uavs) > graph.uavs:
@@ -55,16 +65,13 @@ def plan_problems(plan: Plan, graph: Graph, tol_m: float = TOL_M) -> list[str]:
             problems.append(f"UAV {k}'s route does not start and end at the launch point")
         inner = pts[1:-1]
         if len(inner) % 2 or not inner:
-            problems.append(f"UAV {k}'s route does not consist of whole rows")
+            why = "an odd number of turning points" if inner else "no turning points"
+            problems.append(f"UAV {k}'s route has {why}: it does not consist of whole rows")
             continue
-        rows_here = []
-        for a, b in zip(inner[0::2], inner[1::2]):
-            ia, ib = node_of(a), node_of(b)
-            if ia is None or ib is None or ia == 0 or ib == 0 or (ia - 1) // 2 != (ib - 1) // 2 or ia == ib:
-                problems.append(f"UAV {k} flies {a} -> {b}, which is not a row")
-                continue
-            r = (ia - 1) // 2
-            rows_here.append((r, ia > ib))
+        rows_here, bad = route_rows(graph, inner, tol_m)
+        for a, b in bad:
+            problems.append(f"UAV {k} flies {list(a)} -> {list(b)}, which is no row (tolerance {tol_m:g} m)")
+        for r, _ in rows_here:
             flown[r] = flown.get(r, 0) + 1
         if [r for r, _ in rows_here] != list(u.rows) or [v for _, v in rows_here] != list(u.reversed):
             problems.append(f"UAV {k}'s rows {list(u.rows)} do not match its route")
@@ -73,7 +80,7 @@ def plan_problems(plan: Plan, graph: Graph, tol_m: float = TOL_M) -> list[str]:
         # times from coordinates
         flight = 0.0
         for p, q in zip(pts, pts[1:]):
-            i, j = node_of(p), node_of(q)
+            i, j = node_of(graph, p, tol_m), node_of(graph, q, tol_m)
             if i is None or j is None:
                 break
             flight += math.dist(p, q) / float(graph.speeds[k - 1, i, j])
@@ -86,7 +93,7 @@ def plan_problems(plan: Plan, graph: Graph, tol_m: float = TOL_M) -> list[str]:
             problems.append(f"UAV {k}'s time is {u.time_min:.6f}, its route and delay give {flight + delay:.6f}")
         lim = graph.max_flight_time_min
         if lim is not None and flight > lim + TOL_MIN:
-            problems.append(f"UAV {k} flies {flight:.3f} min, over the limit of {lim:g} min")
+            problems.append(f"UAV {k} flies {flight:.3f} min, over max_flight_time_min = {lim:g}")
     for r in range(graph.n_rows):
         c = flown.get(r, 0)
         if c != 1:

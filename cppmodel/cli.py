@@ -63,6 +63,7 @@ def cmd_solve(args) -> int:
     from cppmodel.report import plan_dict, summary, turning_points
 
     cfg = load_config(args.config).with_solver(args.solver, args.time_limit)
+    origin = _origin(args.origin)  # flags first: fail before solving
     if args.method in ("milp", "priority"):
         from cppmodel.solvers import check_solver
 
@@ -70,16 +71,15 @@ def cmd_solve(args) -> int:
     inst = _load(args)
     result = run(inst, args.method, cfg, seed=args.seed, model=args.model)
     d = plan_dict(result)
+    stem = f"{Path(inst.path).stem}_{args.method}"
     if args.out:
         out = Path(args.out)
-        stem = f"{Path(inst.path).stem}_{args.method}"
         write_json(out / f"{stem}.json", d)
         write_csv(out / f"{stem}_turning_points.csv", turning_points(result))
-    if args.export:
+    if args.export and result.plan.has_routes:
         from cppmodel.export import export_plan
 
-        export_plan(d, args.export, args.out or ".", origin=_origin(args.origin),
-                    plan_name=f"{Path(inst.path).stem}_{args.method}")
+        export_plan(d, args.export, args.out or ".", origin=origin, plan_name=stem)
     if args.json:
         _print_json(d)
     else:
@@ -135,6 +135,16 @@ def cmd_dat(args) -> int:
     return 0
 
 
+def _seed(text: str) -> int:
+    try:
+        v = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"a seed is a non-negative integer, got {text!r}") from None
+    if v < 0:
+        raise argparse.ArgumentTypeError(f"a seed is a non-negative integer, got {v}")
+    return v
+
+
 def _origin(text: str | None):
     if text is None:
         return None
@@ -182,7 +192,7 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--config", help="TOML config (solver, options, method parameters)")
     s.add_argument("--solver", help="solver name, overrides solver.name")
     s.add_argument("--time-limit", type=float, help="seconds, overrides solver.time_limit_s")
-    s.add_argument("--seed", type=int, default=0, help="seed for aco and gd")
+    s.add_argument("--seed", type=_seed, default=0, help="seed for aco and gd (a non-negative integer)")
     s.add_argument("--model", default="coverage", help="model for --method milp: a name in models/ or a .py file")
     s.add_argument("--json", action="store_true", help="one JSON object on stdout")
     s.add_argument("--out", help="folder for the plan JSON and the turning-point CSV")
@@ -218,8 +228,8 @@ def build_parser() -> argparse.ArgumentParser:
     q = sub.add_parser("reproduce", help="the paper's experiments: tables, CSV and figures")
     q.add_argument("--out", default="results")
     q.add_argument("--config", help="TOML config (solver and method parameters)")
-    q.add_argument("--grid", help="TOML experiment grid (default: the packaged one)")
-    q.add_argument("--seed", type=int, help="overrides the grid's seeds")
+    q.add_argument("--grid", help="TOML experiment grid (default: instances/reproduce.toml of the checkout)")
+    q.add_argument("--seed", type=_seed, help="overrides the grid's seeds")
     q.add_argument("--quiet", action="store_true")
     q.set_defaults(func=cmd_reproduce)
     return p

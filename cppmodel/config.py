@@ -89,7 +89,7 @@ def _num(path, table, key, prefix, default, *, integer=False, lo=0.0, strict=Tru
 
 def parse_config(data: dict, path: str = "<config>") -> Config:
     """Validate the dict form of a config file."""
-    _check_keys(path, data, "", {"solver", "milp", "exact", "priority", "aco", "gd", "reproduce"})
+    _check_keys(path, data, "", {"solver", "milp", "exact", "priority", "aco", "gd"})
     for key in data:
         if not isinstance(data[key], dict):
             raise InputError(f"{path}: config key '{key}' must be a table [{key}].")
@@ -104,7 +104,7 @@ def parse_config(data: dict, path: str = "<config>") -> Config:
     solver = SolverConfig(
         name=name,
         time_limit_s=float(_num(path, s, "time_limit_s", "solver.", 60.0)),
-        mip_gap=float(_num(path, s, "mip_gap", "solver.", 1e-6, strict=False)),
+        mip_gap=_gap(path, s),
         threads=int(_num(path, s, "threads", "solver.", 1, integer=True)),
         options=dict(opts),
         tee=bool(s.get("tee", False)),
@@ -122,11 +122,29 @@ def parse_config(data: dict, path: str = "<config>") -> Config:
     rule = pr.get("target_rule")
     if rule is not None and rule not in TARGET_RULES:
         raise InputError(f"{path}: config key 'priority.target_rule' must be one of {', '.join(TARGET_RULES)}, got {rule!r}.")
-    mtu = pr.get("max_targets_per_uav", 3)
-    if mtu is not None:
-        mtu = int(_num(path, pr, "max_targets_per_uav", "priority.", 3, integer=True))
-    return Config(solver, warm, max_rows, rule, mtu, dict(data.get("aco", {})),
-                  dict(data.get("gd", {})), path)
+    mtu = int(_num(path, pr, "max_targets_per_uav", "priority.", 3, integer=True))
+    aco, gd = dict(data.get("aco", {})), dict(data.get("gd", {}))
+    _check_method_params(path, aco, gd)
+    return Config(solver, warm, max_rows, rule, mtu, aco, gd, path)
+
+
+def _gap(path: str, s: dict) -> float:
+    v = _num(path, s, "mip_gap", "solver.", 1e-6, strict=False)
+    if v >= 1:
+        raise InputError(f"{path}: config key 'solver.mip_gap' is a relative gap in [0, 1), got {v!r}.")
+    return float(v)
+
+
+def _check_method_params(path: str, aco: dict, gd: dict) -> None:
+    """Check [aco] and [gd] now, so a typo fails whatever method runs."""
+    from cppmodel.aco import AcoParams
+    from cppmodel.gd import GdParams
+
+    try:
+        AcoParams.from_dict(aco)
+        GdParams.from_dict(gd)
+    except InputError as exc:
+        raise InputError(f"{path}: {exc}") from None
 
 
 def load_config(path: str | Path | None) -> Config:

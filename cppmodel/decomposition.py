@@ -150,7 +150,7 @@ def solve_priority(graph: Graph, prio: PriorityRows | None, cfg: Config, *,
     stats = {"regions": len(pdata[None]["B"][None]), "build_seconds": build, "nodes": res.nodes}
     if res.status in ("infeasible", "no_solution") or (res.objective is not None and res.objective >= _PRICED_OUT / 2):
         why = res.message
-        if prio is not None and prio.max_per_uav is not None:
+        if res.status != "no_solution" and prio is not None and prio.max_per_uav is not None:
             why = (f"no decomposition into {M} regions gives each UAV at most {prio.max_per_uav} targets"
                    f"{' and keeps the flight-time limit' if graph.max_flight_time_min else ''}; "
                    f"add UAVs (--uavs) or cluster the targets (raise priority.max_targets_per_uav).")

@@ -17,9 +17,12 @@ import json
 import math
 from pathlib import Path
 
+from cppmodel.checker import plan_problems, route_rows
 from cppmodel.errors import InputError
 from cppmodel.geometry import generate_rows
+from cppmodel.graph import build_graph
 from cppmodel.instance import Instance
+from cppmodel.plan import Plan, UavRoute
 
 
 def read_plan(path: str | Path) -> dict:
@@ -44,23 +47,29 @@ def read_plan(path: str | Path) -> dict:
 
 
 def evaluate(inst: Instance, data: dict, *, operators: int | None = None, tolerance_m: float = 5.0) -> dict:
-    """Times and checks of a plan's routes on ``inst`` (operators default to the instance's)."""
-    o = operators or inst.fleet.operators
-    if o < 1:
-        raise InputError(f"--operators must be a positive integer, got {o}.")
+    """Times and checks of a plan's routes on ``inst``.
+
+    Operators: ``operators``, else the plan's own ``"operators"``, else the instance's.
+    The times are eq 3's, from the coordinates as given; the checks are the independent
+    checker's (:func:`cppmodel.checker.plan_problems`), with ``tolerance_m`` for matching
+    turning points to the instance's rows.
+    """
+    if not (math.isfinite(tolerance_m) and tolerance_m > 0):
+        raise InputError(f"--tolerance must be a positive number of metres, got {tolerance_m}.")
+    o = operators if operators is not None else data.get("operators", inst.fleet.operators)
+    if isinstance(o, bool) or not isinstance(o, int) or o < 1:
+        raise InputError(f"operators must be a positive integer, got {o!r}.")
+    inst = inst.with_fleet(operators=o)
     rows = generate_rows(inst).rows
+    graph = build_graph(inst, rows)
     launch = inst.launch
     to_local = inst.projector.to_local if inst.projector is not None else (lambda pts: pts)
     speeds = inst.fleet.speeds_m_per_s
-    uavs, problems, notes = [], [], []
-    flown: dict[int, int] = {}
-    if len(data["uavs"]) > len(speeds) and len(set(speeds)) > 1:
-        raise InputError(f"the plan has {len(data['uavs'])} UAVs but the fleet lists {len(speeds)} speeds.")
+    routes, notes = [], []
     for k, u in enumerate(data["uavs"], start=1):
         pts = [tuple(map(float, q)) for q in to_local([tuple(q) for q in u["route"]])]
-        v = speeds[min(k, len(speeds)) - 1] * 60.0
         if not pts:
-            uavs.append({"uav": k, "launch_delay_min": 0.0, "flight_min": 0.0, "time_min": 0.0, "rows": []})
+            routes.append(UavRoute(k, (), (), (), 0.0, 0.0, 0.0))
             continue
         if math.dist(pts[0], launch) > tolerance_m:
             pts.insert(0, launch)
@@ -68,32 +77,16 @@ def evaluate(inst: Instance, data: dict, *, operators: int | None = None, tolera
         if math.dist(pts[-1], launch) > tolerance_m:
             pts.append(launch)
             notes.append(f"UAV {k}'s route is taken to fly back to the launch point")
+        v = speeds[min(k, len(speeds)) - 1] * 60.0
         flight = sum(math.dist(a, b) for a, b in zip(pts, pts[1:])) / v
-        delay = inst.fleet.setup_time_min * math.ceil(k / o)
-        inner, mine = pts[1:-1], []
-        if len(inner) % 2:
-            problems.append(f"UAV {k}'s route has an odd number of turning points: not whole rows")
-        for a, b in zip(inner[0::2], inner[1::2]):
-            hit = None
-            for r, row in enumerate(rows):
-                if math.dist(a, row.start) <= tolerance_m and math.dist(b, row.end) <= tolerance_m:
-                    hit = (r, False)
-                elif math.dist(a, row.end) <= tolerance_m and math.dist(b, row.start) <= tolerance_m:
-                    hit = (r, True)
-                if hit:
-                    break
-            if hit is None:
-                problems.append(f"UAV {k} flies {list(a)} -> {list(b)}, which is no row (tolerance {tolerance_m:g} m)")
-                continue
-            mine.append(hit)
-            flown[hit[0]] = flown.get(hit[0], 0) + 1
-        lim = inst.fleet.max_flight_time_min
-        if lim is not None and flight > lim + 1e-9:
-            problems.append(f"UAV {k} flies {flight:.3f} min, over max_flight_time_min = {lim:g}")
-        uavs.append({"uav": k, "launch_delay_min": delay, "flight_min": flight, "time_min": flight + delay,
-                     "rows": [r for r, _ in mine], "reversed": [rv for _, rv in mine]})
-    for r in range(len(rows)):
-        if flown.get(r, 0) != 1:
-            problems.append(f"row {r} is flown {flown.get(r, 0)} times")
-    return {"instance": inst.name, "operators": o, "makespan_min": max(u["time_min"] for u in uavs),
-            "valid": not problems, "problems": problems, "notes": notes, "uavs": uavs}
+        delay = graph.delay(k)
+        seq, _ = route_rows(graph, pts[1:-1], tolerance_m)
+        routes.append(UavRoute(k, tuple(r for r, _ in seq), tuple(rv for _, rv in seq), tuple(pts),
+                               delay, flight, flight + delay))
+    makespan = max(u.time_min for u in routes)
+    plan = Plan(inst.name, "evaluate", "feasible", makespan, None, None, 0.0, tuple(routes))
+    problems = plan_problems(plan, graph, tol_m=tolerance_m)
+    return {"instance": inst.name, "operators": o, "makespan_min": makespan, "valid": not problems,
+            "problems": problems, "notes": notes,
+            "uavs": [{"uav": u.uav, "launch_delay_min": u.launch_delay_min, "flight_min": u.flight_min,
+                      "time_min": u.time_min, "rows": list(u.rows), "reversed": list(u.reversed)} for u in routes]}

@@ -355,7 +355,6 @@ def parse_instance(data: dict, path: str = "<instance>") -> Instance:
     if len(set(pris)) != len(pris):
         dup = sorted({p for p in pris if pris.count(p) > 1})
         raise r.fail("targets.priority", f"must be distinct positive integers; {dup} repeated")
-    targets.sort(key=lambda t: t.priority)
 
     # options
     opts = r.table(data, "options", required=False) or {}
@@ -372,6 +371,8 @@ def parse_instance(data: dict, path: str = "<instance>") -> Instance:
     if rule not in TARGET_RULES:
         raise r.fail("options.target_rule", f"must be one of {', '.join(TARGET_RULES)}, got {rule!r}")
 
+    if local_crs is not None and crs is None:
+        raise r.fail("local_crs", "needs crs: it names the metric CRS to plan in for coordinates given in crs")
     projector = None
     if crs is not None:
         from cppmodel.geo import Projector

@@ -33,10 +33,18 @@ def load_model(name_or_path: str = "coverage"):
         except Exception as exc:  # noqa: BLE001 - a user's file: report, don't crash
             raise InputError(f"{name_or_path}: the model file does not load ({type(exc).__name__}: {exc}).") from None
     else:
-        mod = importlib.import_module(f"cppmodel.models.{name_or_path}")
+        try:
+            mod = importlib.import_module(f"cppmodel.models.{name_or_path}")
+        except ModuleNotFoundError:
+            raise InputError(f"--model {name_or_path!r} is neither a file ending in .py nor a model in models/ "
+                             f"(coverage, priority).") from None
     if not hasattr(mod, "model"):
         raise InputError(f"{name_or_path}: the model file defines no module-level 'model'.")
     return mod.model
+
+
+class NotWholeRows(ValueError):
+    """The model's X does not describe routes of whole rows from node 1 (an edited model)."""
 
 
 def routes_from_x(inst, graph: Graph) -> list[list[tuple[int, bool]]]:
@@ -61,8 +69,11 @@ def routes_from_x(inst, graph: Graph) -> list[list[tuple[int, bool]]]:
         seq = []
         for a, b in zip(path[0::2], path[1::2]):
             # paper nodes: row r has ends 2r+2 (start) and 2r+3 (end)
-            r = (a - 2) // 2
-            seq.append((r, a > b))
+            if a == b or (a - 2) // 2 != (b - 2) // 2:
+                raise NotWholeRows(f"UAV {k} flies node {a} -> node {b}, which is no row")
+            seq.append(((a - 2) // 2, a > b))
+        if len(path) % 2:
+            raise NotWholeRows(f"UAV {k}'s route ends half-way along a row (node {path[-1]})")
         seqs.append(seq)
     return seqs
 
@@ -114,7 +125,13 @@ def solve_milp(graph: Graph, cfg: Config, *, instance: str = "", model: str = "c
                    f"max_flight_time_min = {graph.max_flight_time_min:g} min")
         return no_plan(instance=instance, method="milp", status=res.status, message=msg,
                        bound_min=res.bound, solve_seconds=res.seconds, solver=cfg.solver.name, stats=stats)
-    seqs = routes_from_x(inst, graph)
+    try:
+        seqs = routes_from_x(inst, graph)
+    except NotWholeRows as exc:
+        return no_plan(instance=instance, method="milp", status="no_solution", bound_min=res.bound,
+                       message=f"the model's solution is not a set of whole-row routes from the launch point: "
+                               f"{exc} (eqs 4-7 keep rows whole; check your edits)",
+                       solve_seconds=res.seconds, solver=cfg.solver.name, stats=stats)
     plan = make_plan(graph, seqs, instance=instance, method="milp", status=res.status,
                      bound_min=res.bound, solve_seconds=res.seconds, solver=cfg.solver.name,
                      message=res.message, stats=stats)

@@ -80,6 +80,16 @@ def run(inst: Instance, method: str, cfg: Config | None = None, *, seed: int = 0
         plan = solve_uniform(graph, instance=name)
     else:
         plan = _heuristic(graph, method, cfg, seed, name, prio)
+    if plan.has_routes and method == "milp":
+        from cppmodel.checker import plan_problems
+        from cppmodel.plan import no_plan
+
+        problems = plan_problems(plan, graph)
+        if problems:  # an edited model may allow what eqs 3-9 forbid: say so, don't crash
+            plan = no_plan(instance=name, method="milp", status="no_solution", bound_min=plan.bound_min,
+                           solve_seconds=plan.solve_seconds, solver=plan.solver, stats=plan.stats,
+                           message="the model's solution breaks eqs 3-9 (" + "; ".join(problems)
+                                   + "); check the model's constraints")
     if plan.has_routes:
         check_plan(plan, graph)
         if method in PRIORITY_METHODS:

@@ -28,7 +28,7 @@ from cppmodel.config import load_config
 from cppmodel.errors import InputError
 from cppmodel.instance import load_instance, read_toml
 from cppmodel.io import write_csv, write_figure, write_text
-from cppmodel.pipeline import METHODS, run
+from cppmodel.pipeline import METHODS, PRIORITY_METHODS, run
 
 DEFAULT_GRID = "instances/reproduce.toml"
 
@@ -49,9 +49,18 @@ def _methods(path, value, key):
     return list(value)
 
 
+def _keys(path, table, key: str, allowed: set[str]) -> dict:
+    if not isinstance(table, dict):
+        raise InputError(f"{path}: key '{key}' must be a table.")
+    for k in table:
+        if k not in allowed:
+            raise InputError(f"{path}: key '{key}.{k}' is not known; allowed: {', '.join(sorted(allowed))}.")
+    return table
+
+
 def _fleet(path, f, key):
     u, o = f.get("uavs"), f.get("operators", 1)
-    if not isinstance(u, int) or isinstance(u, bool) or u < 1 or not isinstance(o, int) or o < 1:
+    if not isinstance(u, int) or isinstance(u, bool) or u < 1 or not isinstance(o, int) or isinstance(o, bool) or o < 1:
         raise InputError(f"{path}: key '{key}' needs uavs and operators as positive integers.")
     return u, o
 
@@ -59,38 +68,50 @@ def _fleet(path, f, key):
 def load_grid(path: str | Path) -> dict:
     """Validate an experiment grid file."""
     path = Path(path)
-    g = read_toml(path, "grid")
-    for key in g:
-        if key not in ("methods", "seeds", "baseline", "fleets", "sweep", "islands"):
-            raise InputError(f"{path}: key '{key}' is not known; allowed: baseline, fleets, islands, methods, seeds, sweep.")
+    g = _keys(path, read_toml(path, "grid"), "grid",
+              {"methods", "seeds", "baseline", "fleets", "sweep", "islands"})
     methods = _methods(path, g.get("methods", ["priority", "coverage"]), "methods")
     seeds = g.get("seeds", [0])
-    if not isinstance(seeds, list) or not all(isinstance(s, int) and not isinstance(s, bool) for s in seeds):
-        raise InputError(f"{path}: key 'seeds' must be a list of integers.")
+    if not isinstance(seeds, list) or not all(isinstance(s, int) and not isinstance(s, bool) and s >= 0 for s in seeds):
+        raise InputError(f"{path}: key 'seeds' must be a list of non-negative integers.")
     baseline = g.get("baseline", "priority")
     if baseline not in METHODS:
         raise InputError(f"{path}: key 'baseline' must be a method from {', '.join(METHODS)}.")
+    fleets = g.get("fleets", [])
+    if not isinstance(fleets, list):
+        raise InputError(f"{path}: key 'fleets' must be an array of tables [[fleets]].")
     runs = []  # (uavs, operators, methods)
-    for i, f in enumerate(g.get("fleets", [])):
-        runs.append((*_fleet(path, f, f"fleets[{i}]"), methods))
+    for i, f in enumerate(fleets):
+        runs.append((*_fleet(path, _keys(path, f, f"fleets[{i}]", {"uavs", "operators"}), f"fleets[{i}]"), methods))
     sw = g.get("sweep")
-    if sw:
+    if sw is not None:
+        _keys(path, sw, "sweep", {"uavs", "operators", "methods"})
         o = sw.get("operators", 1)
         sm = _methods(path, sw.get("methods", methods), "sweep.methods")
-        for u in sw.get("uavs", []):
+        us = sw.get("uavs", [])
+        if not isinstance(us, list):
+            raise InputError(f"{path}: key 'sweep.uavs' must be a list of UAV counts.")
+        for u in us:
             runs.append((*_fleet(path, {"uavs": u, "operators": o}, "sweep"), sm))
     islands = g.get("islands")
     if not isinstance(islands, list) or not islands:
         raise InputError(f"{path}: key 'islands' must list at least one [[islands]] table.")
     isl = []
     for i, t in enumerate(islands):
+        _keys(path, t, f"islands[{i}]", {"name", "instance", "printed_instance", "printed"})
         if "instance" not in t or "name" not in t:
             raise InputError(f"{path}: key 'islands[{i}]' needs name and instance.")
         printed = []
         for j, pr in enumerate(t.get("printed", [])):
-            u, o = _fleet(path, pr, f"islands[{i}].printed[{j}]")
+            key = f"islands[{i}].printed[{j}]"
+            _keys(path, pr, key, {"experiment", "uavs", "operators", "method", "printed_min", "routes"})
+            if "experiment" not in pr or not isinstance(pr.get("printed_min"), (int, float)):
+                raise InputError(f"{path}: key '{key}' needs experiment (a name) and printed_min (minutes).")
+            if pr.get("method", "priority") not in METHODS:
+                raise InputError(f"{path}: key '{key}.method' must be a method from {', '.join(METHODS)}.")
+            u, o = _fleet(path, pr, key)
             printed.append({**pr, "uavs": u, "operators": o})
-        isl.append({"name": t["name"], "instance": path.parent / t["instance"],
+        isl.append({"name": t["name"], "instance": path.parent / t["instance"], "instance_key": t["instance"],
                     "printed_instance": path.parent / t["printed_instance"] if "printed_instance" in t else None,
                     "printed": printed, "base": path.parent})
     # one run per (fleet, method): merge the fleet list and the sweep
@@ -98,13 +119,11 @@ def load_grid(path: str | Path) -> dict:
     for u, o, ms in runs:
         cur = merged.setdefault((u, o), [])
         cur += [m for m in ms if m not in cur]
-    if baseline not in methods:
-        methods = [baseline, *methods]
     for key in merged:
         if baseline not in merged[key]:
             merged[key].insert(0, baseline)
     return {"fleets": merged, "seeds": seeds, "baseline": baseline, "islands": isl,
-            "paper_fleets": [(u, o) for u, o, _ in runs[: len(g.get("fleets", []))]]}
+            "paper_fleets": [(u, o) for u, o, _ in runs[: len(fleets)]]}
 
 
 def _stochastic(method: str) -> bool:
@@ -124,7 +143,7 @@ def reproduce(out: str = "results", config: str | None = None, seed: int | None 
         inst0 = load_instance(isl["instance"])
         for (u, o), methods in g["fleets"].items():
             for m in methods:
-                if m in ("priority", "priority-exact", "aco-priority", "gd-priority") and not inst0.targets:
+                if m in PRIORITY_METHODS and not inst0.targets:
                     continue
                 for s in (seeds if _stochastic(m) else [None]):
                     jobs.append((isl, inst0, u, o, m, s))
@@ -139,7 +158,7 @@ def reproduce(out: str = "results", config: str | None = None, seed: int | None 
         key = {"island": isl["name"], "uavs": u, "operators": o, "method": m}
         tsz.append({**key, "makespan_min": p.makespan_min, "status": p.status, "gap": p.gap,
                     "solve_seconds": round(p.solve_seconds, 4), "seed": s, "bound_min": p.bound_min,
-                    "rows": r.graph.n_rows, "synthetic": inst.synthetic, "instance": str(isl["instance"])})
+                    "rows": r.graph.n_rows, "synthetic": inst.synthetic, "instance": isl["instance_key"]})
         for uv in p.uavs:
             uav_rows.append({**key, "seed": s, "uav": uv.uav, "launch_delay_min": uv.launch_delay_min,
                              "flight_min": uv.flight_min, "time_min": uv.time_min, "rows": " ".join(map(str, uv.rows))})

@@ -1,12 +1,13 @@
 """Solving a Pyomo model with the configured solver; one status for every solver.
 
 HiGHS (``name = "highs"``, the default) runs in-process through highspy via Pyomo's
-APPSI interface, which honours time limit, gap, threads, warm starts and free HiGHS
-options (see ../shared/notes/pyomo-highs.md for the traps of the other entry points).
+APPSI interface, used directly: it honours time limit, gap, threads, warm starts and free
+HiGHS options (``SolverFactory('appsi_highs').solve`` rewrites its config from keyword
+arguments and ignores a time limit set on it, so it is not used for the default).
 Any other name goes to Pyomo's ``SolverFactory`` (cbc, glpk, gurobi, cplex, scip,
 appsi_highs, ...). Availability is checked before any model is built.
 
-Every outcome maps onto :data:`STATUS`: ``optimal``; ``feasible`` (a limit stopped the
+Every outcome maps onto one status: ``optimal`` (a relative gap of at most 1e-6); ``feasible`` (a limit stopped the
 solver with an incumbent); ``infeasible``; ``no_solution`` (a limit, or an error, with no
 incumbent). Incumbent, bound and gap are always reported where the solver gives them.
 """
@@ -69,6 +70,13 @@ def check_solver(cfg: SolverConfig) -> None:
         )
 
 
+PROVEN_GAP = 1e-6  # a solver's "optimal" at a larger relative gap is reported as feasible
+
+
+def _status(optimal: bool, gap: float | None) -> str:
+    return "optimal" if optimal and (gap is None or gap <= PROVEN_GAP) else "feasible"
+
+
 def _gap(obj, bound):
     if obj is None or bound is None or not math.isfinite(bound):
         return None
@@ -117,10 +125,10 @@ def _solve_highs(m, cfg: SolverConfig, warm_start: bool) -> SolveResult:
         return SolveResult("infeasible", None, None, None, secs, nodes, "the model is infeasible")
     if obj is not None:
         res.solution_loader.load_vars()
-        status = "optimal" if tc == TC.optimal else "feasible"
-        if status == "optimal" and bound is None:
+        if tc == TC.optimal and bound is None:
             bound = obj
-        return SolveResult(status, obj, bound, _gap(obj, bound), secs, nodes, str(tc.name))
+        gap = _gap(obj, bound)
+        return SolveResult(_status(tc == TC.optimal, gap), obj, bound, gap, secs, nodes, str(tc.name))
     return SolveResult("no_solution", None, bound, None, secs, nodes,
                        f"no incumbent ({tc.name}) within {cfg.time_limit_s:g} s")
 
@@ -153,7 +161,7 @@ def _solve_legacy(m, cfg: SolverConfig) -> SolveResult:
     obj = pyo.value(next(m.component_objects(pyo.Objective, active=True)))
     lb = results.problem.lower_bound
     bound = float(lb) if lb is not None and math.isfinite(float(lb)) else None
-    status = "optimal" if tc == TC.optimal else "feasible"
-    if status == "optimal" and bound is None:
+    if tc == TC.optimal and bound is None:
         bound = obj
-    return SolveResult(status, obj, bound, _gap(obj, bound), secs, None, str(tc))
+    gap = _gap(obj, bound)
+    return SolveResult(_status(tc == TC.optimal, gap), obj, bound, gap, secs, None, str(tc))

@@ -186,7 +186,7 @@ def test_checker_flight_limit_breach(tiny):
     """A plan that breaks the endurance limit is reported."""
     g, plan = tiny
     limited = replace(g, max_flight_time_min=1.0)
-    assert any("over the limit" in p for p in plan_problems(plan, limited))
+    assert any("over max_flight_time_min" in p for p in plan_problems(plan, limited))
 
 
 def test_checker_wrong_makespan_and_bound(tiny):
@@ -203,7 +203,7 @@ def test_checker_leg_that_is_no_row(tiny):
     route = list(u.route)
     route[2], route[3] = route[3], route[2]
     bad = _set_uav(plan, u.uav, route=tuple(route))
-    assert any("which is not a row" in p for p in plan_problems(bad, g))
+    assert any("which is no row" in p for p in plan_problems(bad, g))
 
 
 def test_checker_rows_not_matching_route(tiny):
@@ -229,3 +229,27 @@ def test_checker_with_more_uavs_than_the_fleet():
     g1 = build_graph(rows_instance([((100, 0), (900, 0)), ((100, 150), (900, 150))], uavs=1), inst.rows)
     plan = make_plan(g2, [[(0, False)], [(1, False)]], instance="t", method="t")
     assert any("the plan has 2 UAVs, the fleet 1" in p for p in plan_problems(plan, g1))
+
+
+def test_solve_then_evaluate_round_trip_keeps_operators(tmp_path):
+    """A plan solved with --operators 1 evaluates to the same times: evaluate reads the plan's operators."""
+    import json as _json
+    import subprocess
+    import sys
+
+    from conftest import ROOT
+
+    inst = ROOT / "instances" / "hongxiu.toml"
+    for ops in (1, 2):
+        r = subprocess.run([sys.executable, "-m", "cppmodel.cli", "solve", str(inst), "--operators", str(ops), "--json"],
+                           capture_output=True, text=True, timeout=120)
+        assert r.returncode == 0, r.stderr
+        plan = _json.loads(r.stdout)
+        path = tmp_path / f"p{ops}.json"
+        path.write_text(r.stdout)
+        e = subprocess.run([sys.executable, "-m", "cppmodel.cli", "evaluate", str(inst), str(path), "--json"],
+                           capture_output=True, text=True, timeout=120)
+        assert e.returncode == 0, e.stdout + e.stderr
+        rep = _json.loads(e.stdout)
+        assert rep["operators"] == ops and rep["valid"]
+        assert rep["makespan_min"] == pytest.approx(plan["makespan_min"], abs=1e-5)

@@ -53,13 +53,33 @@ def test_jinghong_footprint_follows_eq1():
     assert inst.sensor.overlap == pytest.approx(0.2)
 
 
-def test_targets_are_sorted_by_priority():
-    """Targets are kept in priority order whatever order the file lists them in."""
+def test_targets_keep_file_order_and_are_searched_by_priority():
+    """Targets keep the file's order (errors name the right [[targets]] entry); search follows priority."""
+    from cppmodel.geometry import generate_rows
+    from cppmodel.targets import priority_rows, search_row
+
     targets = [{"name": "c", "position": [500, 300], "priority": 3},
                {"name": "a", "position": [600, 300], "priority": 1},
                {"name": "b", "position": [700, 300], "priority": 2}]
     inst = make_instance(targets=targets)
-    assert [t.name for t in inst.targets] == ["a", "b", "c"]
+    assert [t.name for t in inst.targets] == ["c", "a", "b"]
+    rows = generate_rows(inst).rows
+    prio = priority_rows(inst, rows, "footprint")
+    by_priority = sorted(inst.targets, key=lambda t: t.priority)
+    first_rows = []
+    for t in by_priority:
+        r = search_row(t, rows, "footprint")[0]
+        if r not in first_rows:
+            first_rows.append(r)
+    assert list(prio.rows) == first_rows
+
+
+def test_target_error_names_the_file_entry(tmp_path):
+    """A target outside the area is reported with its index in the file, not in priority order."""
+    targets = [{"name": "in", "position": [500, 300], "priority": 2},
+               {"name": "out", "position": [99999, 300], "priority": 1}]
+    with pytest.raises(InputError, match=r"targets\[1\]\.position"):
+        make_instance(targets=targets)
 
 
 def test_closed_ring_is_accepted():
