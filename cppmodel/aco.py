@@ -30,7 +30,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from cppmodel.exact import PriorityRows
+from cppmodel.targets import PriorityRows
 from cppmodel.graph import Graph
 from cppmodel.plan import Plan, make_plan, no_plan
 from cppmodel.split import (best_split, decode, feasible_owners, head_arrays, heads_of,

@@ -40,19 +40,23 @@ def cmd_rows(args) -> int:
 
     inst = _load(args)
     s = generate_rows(inst)
-    rows = [{"start": a, "end": b} for a, b in (inst.to_output([r.start, r.end]) for r in s.rows)]
+    rows = [{"start": a, "end": b, **({"label": r.label} if r.label else {})}
+            for r, (a, b) in ((r, inst.to_output([r.start, r.end])) for r in s.rows)]
     if args.json:
         _print_json({**s.to_dict(), "rows": rows})
         return 0
     print(f"{inst.name}  ({inst.path})")
     print(f"sweep angle {s.sweep_angle_deg:.4f} deg   h_min {s.h_min_m:.3f} m   N_l {s.n_rows}   "
-          f"d_l {s.spacing_m:.3f} m   footprint {s.footprint_m if s.footprint_m is not None else '-'} m")
+          f"d_l {s.spacing_m:.3f} m   footprint {s.footprint_m if s.footprint_m is not None else '-'} m"
+          + (f"   {len(s.rows)} segments" if len(s.rows) != s.n_rows else ""))
     if inst.polygon is not None and s.footprint_m:
         print(f"covered fraction of the area: {covered_fraction(area_polygon(inst), s.rows, s.footprint_m):.4f}")
-    print(f"{'row':>4} {'start x':>12} {'start y':>12} {'end x':>12} {'end y':>12} {'length':>9}")
+    nd = 7 if inst.crs is not None else 2  # lon/lat needs decimals
+    w = nd + 6
+    print(f"{'row':>4} {'start x':>{w}} {'start y':>{w}} {'end x':>{w}} {'end y':>{w}} {'length m':>9}  label")
     for i, (r, row) in enumerate(zip(rows, s.rows)):
-        print(f"{i:>4} {r['start'][0]:>12.2f} {r['start'][1]:>12.2f} {r['end'][0]:>12.2f} {r['end'][1]:>12.2f} "
-              f"{row.length:>9.2f}")
+        print(f"{i:>4} {r['start'][0]:>{w}.{nd}f} {r['start'][1]:>{w}.{nd}f} {r['end'][0]:>{w}.{nd}f} "
+              f"{r['end'][1]:>{w}.{nd}f} {row.length:>9.2f}  {row.label or ''}")
     return 0
 
 

@@ -63,11 +63,14 @@ class Config:
         s = self.solver
         if name is not None:
             s = replace(s, name=name)
+        aco, gd = self.aco, self.gd
         if time_limit_s is not None:
-            if not time_limit_s > 0:
+            if not time_limit_s > 0 or time_limit_s == float("inf"):
                 raise InputError(f"--time-limit must be a positive number of seconds, got {time_limit_s}.")
             s = replace(s, time_limit_s=float(time_limit_s))
-        return replace(self, solver=s)
+            aco = {**aco, "time_limit_s": float(time_limit_s)}  # the flag limits every method
+            gd = {**gd, "time_limit_s": float(time_limit_s)}
+        return replace(self, solver=s, aco=aco, gd=gd)
 
 
 def _check_keys(path: str, table: dict, prefix: str, allowed: set[str]) -> None:

@@ -24,7 +24,8 @@ import time
 import numpy as np
 
 from cppmodel.config import Config
-from cppmodel.exact import PriorityRows, _HeldKarp
+from cppmodel.exact import HeldKarp
+from cppmodel.targets import PriorityRows
 from cppmodel.graph import Graph
 from cppmodel.plan import Plan, make_plan, no_plan
 from cppmodel.solvers import solve
@@ -55,7 +56,7 @@ def _sweep(graph: Graph, t: np.ndarray, rows: list[int], node: int) -> tuple[flo
 
 
 def region_parts(graph: Graph, k: int, block: range, prio: PriorityRows | None,
-                 hk: _HeldKarp | None) -> dict | None:
+                 hk: HeldKarp | None) -> dict | None:
     """Eqs 10-11's parts for UAV k (0-based) flying ``block``; None if not allowed."""
     t = np.asarray(graph.times[k])
     own = [i for i, r in enumerate(prio.rows) if r in block] if prio else []
@@ -102,12 +103,12 @@ def decomposition_data(graph: Graph, prio: PriorityRows | None, cfg: Config) -> 
     """
     R, M = graph.n_rows, graph.uavs
     blocks = [range(a, b) for a in range(R) for b in range(a + 1, R + 1)]
-    hks: dict[bytes, _HeldKarp | None] = {}
+    hks: dict[bytes, HeldKarp | None] = {}
     parts = {}
     for k in range(M):
         key = graph.times[k].tobytes()
         if key not in hks:
-            hks[key] = _HeldKarp(np.asarray(graph.times[k]), R) if R <= cfg.exact_max_rows else None
+            hks[key] = HeldKarp(np.asarray(graph.times[k]), R) if R <= cfg.exact_max_rows else None
         for bi, blk in enumerate(blocks):
             p = region_parts(graph, k, blk, prio, hks[key])
             if p is not None:

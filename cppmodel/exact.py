@@ -27,27 +27,16 @@ second with numpy, and ``max_rows`` (default 14) guards memory.
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass
-
 import numpy as np
 
 from cppmodel.graph import Graph
 from cppmodel.plan import Plan, make_plan, no_plan
+from cppmodel.targets import PriorityRows
 
 INF = np.inf
 
 
-@dataclass(frozen=True)
-class PriorityRows:
-    """Target rows in priority order, each with its orientation and target count."""
-
-    rows: tuple[int, ...]
-    reversed: tuple[bool, ...]
-    counts: tuple[int, ...]
-    max_per_uav: int | None = 3
-
-
-class _HeldKarp:
+class HeldKarp:
     """Stage 1 for one time matrix: best open paths over oriented rows from a start node."""
 
     def __init__(self, t: np.ndarray, n_rows: int, start: int = 0) -> None:
@@ -117,7 +106,7 @@ class _Tours:
         self.graph, self.prio = graph, prio
         R = graph.n_rows
         self.cls = _speed_classes(graph)
-        self.hk: dict[tuple[int, int], _HeldKarp] = {}
+        self.hk: dict[tuple[int, int], HeldKarp] = {}
         self.tour: dict[int, np.ndarray] = {}
         for c in sorted(set(self.cls)):
             t = np.asarray(graph.times[c])
@@ -141,21 +130,15 @@ class _Tours:
                 tour[free | pmask] = pre + hk.tour[free]
             self.tour[c] = tour
 
-    def _hk(self, c: int, start: int) -> _HeldKarp:
+    def _hk(self, c: int, start: int) -> HeldKarp:
         if (c, start) not in self.hk:
-            self.hk[c, start] = _HeldKarp(np.asarray(self.graph.times[c]), self.graph.n_rows, start)
+            self.hk[c, start] = HeldKarp(np.asarray(self.graph.times[c]), self.graph.n_rows, start)
         return self.hk[c, start]
 
     def _prefix(self, t: np.ndarray, chosen: list[int]) -> tuple[float, int]:
         """Flight from the launch point through the chosen target rows, and where it ends."""
-        node, total = 0, 0.0
-        for i in chosen:
-            a, b = self.graph.row_nodes(self.prio.rows[i])
-            if self.prio.reversed[i]:
-                a, b = b, a
-            total += t[node, a] + t[a, b]
-            node = b
-        return total, node
+        nodes = self.graph.node_path([(self.prio.rows[i], self.prio.reversed[i]) for i in chosen])
+        return float(sum(t[i, j] for i, j in zip(nodes, nodes[1:]))), nodes[-1]
 
     def sequence(self, k: int, mask: int) -> list[tuple[int, bool]]:
         """UAV k's (0-based) best sequence over ``mask``, target rows first."""

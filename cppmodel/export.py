@@ -221,7 +221,9 @@ def _qgc_item(seq: int, command: int, lonlat: Point, alt: float) -> dict:
 
 def _qgc(m: _Mission, uav: dict, firmware: str) -> dict:
     """One UAV's mission as a QGroundControl ``.plan`` document."""
-    speed, alt = m.speed(), m.altitude
+    alt = m.altitude
+    own = uav.get("speed_m_per_s")  # heterogeneous fleets: each UAV's own speed
+    speed = own if isinstance(own, (int, float)) and not isinstance(own, bool) and own > 0 else m.speed()
     items = [_qgc_item(1, CMD_TAKEOFF, m.launch, alt)]
     items += [_qgc_item(i, CMD_WAYPOINT, p, alt) for i, p in enumerate(uav["lonlat"][1:-1], start=2)]
     items.append({"autoContinue": True, "command": CMD_RTL, "doJumpId": len(items) + 1,

@@ -32,7 +32,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from cppmodel.exact import PriorityRows
+from cppmodel.targets import PriorityRows
 from cppmodel.graph import Graph
 from cppmodel.plan import Plan, make_plan, no_plan
 from cppmodel.split import (TOL, Key, RouteTimer, better, decode, feasible_owners,

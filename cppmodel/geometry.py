@@ -116,17 +116,17 @@ class Sweep:
 
     sweep_angle_deg: float
     h_min_m: float
-    n_rows: int
+    n_rows: int                  # N_l of eq 2: sweep lines across the area
     spacing_m: float
     footprint_m: float | None
-    rows: tuple[Row, ...]
-    offsets: tuple[float, ...]  # each row's offset along the normal n
+    rows: tuple[Row, ...]        # the segments flown whole (more than N_l where lines split)
 
     def to_dict(self) -> dict:
         return {
             "sweep_angle_deg": self.sweep_angle_deg,
             "h_min_m": self.h_min_m,
             "n_rows": self.n_rows,
+            "n_segments": len(self.rows),
             "spacing_m": self.spacing_m,
             "footprint_m": self.footprint_m,
         }
@@ -157,7 +157,6 @@ def generate_rows(inst: Instance) -> Sweep:
     along = pts @ u
     t0, t1 = float(along.min()) - 1.0, float(along.max()) + 1.0
     rows: list[Row] = []
-    offsets: list[float] = []
     for i in range(n_lines):
         o = pmin + d / 2 + i * d
         line = LineString([tuple(o * n + t0 * u), tuple(o * n + t1 * u)])
@@ -174,10 +173,9 @@ def generate_rows(inst: Instance) -> Sweep:
                 ta, tb = _extended_span(poly, n, u, o, d, ta, tb)
                 a, b = o * n + ta * u, o * n + tb * u
             rows.append(Row((float(a[0]), float(a[1])), (float(b[0]), float(b[1]))))
-            offsets.append(o)
     if not rows:
         raise InputError(f"{inst.path}: the area yields no rows (is it thinner than a row?).")
-    return Sweep(angle, h_min, n_lines, d, inst.sensor.footprint_m, tuple(rows), tuple(offsets))
+    return Sweep(angle, h_min, n_lines, d, inst.sensor.footprint_m, tuple(rows))
 
 
 def _extended_span(poly: Polygon, n, u, o, d, ta, tb) -> tuple[float, float]:
@@ -205,11 +203,18 @@ def _given_rows(inst: Instance) -> Sweep:
     angle = math.degrees(math.atan2(dy, dx)) % 180.0
     u, n = _direction(angle)
     offsets = [float(np.mean([np.dot(r.start, n), np.dot(r.end, n)])) for r in rows]
-    gaps = [abs(b - a) for a, b in zip(offsets, offsets[1:]) if abs(b - a) > 1e-6]
+    lines: list[list[float]] = []  # segments of one line share an offset (to 1 cm)
+    for o in sorted(offsets):
+        if lines and o - lines[-1][-1] <= 0.01:
+            lines[-1].append(o)
+        else:
+            lines.append([o])
+    lines = [float(np.mean(group)) for group in lines]
+    gaps = [b - a for a, b in zip(lines, lines[1:])]
     spacing = float(np.mean(gaps)) if gaps else 0.0
     fp = inst.sensor.footprint_m if inst.sensor else None
-    # h_min as eq 2 implies: N_l rows of spacing d_l
-    return Sweep(angle, spacing * len(rows), len(rows), spacing, fp, rows, tuple(offsets))
+    # h_min as eq 2 implies: N_l lines of spacing d_l
+    return Sweep(angle, spacing * len(lines), len(lines), spacing, fp, rows)
 
 
 def covered_fraction(poly: Polygon, rows: tuple[Row, ...] | list[Row], footprint_m: float) -> float:

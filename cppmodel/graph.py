@@ -77,14 +77,25 @@ class Graph:
         """The (start, end) node indices of row ``r``."""
         return 2 * r + 1, 2 * r + 2
 
+    def node_path(self, seq, start: int = 0) -> list[int]:
+        """Nodes from ``start`` through each ``(row, reversed)`` of ``seq``: entry, exit, ..."""
+        nodes = [start]
+        for r, rev in seq:
+            a, b = self.row_nodes(r)
+            nodes += [b, a] if rev else [a, b]
+        return nodes
+
+    def flight(self, k: int, seq, start: int = 0, close: bool = True) -> float:
+        """Flight minutes of UAV k (0-based) from ``start`` over ``seq`` (and back to the launch)."""
+        if not seq:
+            return 0.0 if start == 0 or not close else float(self.times[k][start, 0])
+        nodes = self.node_path(seq, start) + ([0] if close else [])
+        t = self.times[k]
+        return float(sum(t[i, j] for i, j in zip(nodes, nodes[1:])))
+
     def delay(self, k: int) -> float:
         """Eq 3's launch delay of a *used* UAV k (1-based): ``t_s * ceil(k / O)``."""
         return self.setup_time_min * math.ceil(k / self.operators)
-
-    def uniform_speed(self) -> float | None:
-        """The one speed every UAV flies on every arc, or None."""
-        v = float(self.speeds.flat[0])
-        return v if np.all(self.speeds == v) else None
 
     # ------------------------------------------------------------------ Pyomo
     def to_pyomo_data(self) -> dict:

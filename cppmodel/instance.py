@@ -83,6 +83,7 @@ class Row:
 
     start: Point
     end: Point
+    label: str | None = field(default=None, compare=False)
 
     @property
     def length(self) -> float:
@@ -329,7 +330,10 @@ def parse_instance(data: dict, path: str = "<instance>") -> Instance:
             a, b = r.point(row["start"], f"rows[{i}].start"), r.point(row["end"], f"rows[{i}].end")
             if math.dist(a, b) <= 1e-9:
                 raise r.fail(f"rows[{i}]", "has zero length (start and end are the same point)")
-            out.append(Row(a, b))
+            label = row.get("label")
+            if label is not None and not isinstance(label, str):
+                raise r.fail(f"rows[{i}].label", "must be a string")
+            out.append(Row(a, b, label))
         rows = tuple(out)
     if rows is None and (polygon is None or sensor is None):
         raise r.fail("area", "and [sensor] are both needed when no [[rows]] are given")
@@ -390,7 +394,7 @@ def parse_instance(data: dict, path: str = "<instance>") -> Instance:
             polygon = tuple(tuple(p) for p in loc(list(polygon)))
             holes = tuple(tuple(tuple(p) for p in loc(list(h))) for h in holes)
         if rows is not None:
-            rows = tuple(Row(tuple(loc([rw.start])[0]), tuple(loc([rw.end])[0])) for rw in rows)
+            rows = tuple(Row(tuple(loc([rw.start])[0]), tuple(loc([rw.end])[0]), rw.label) for rw in rows)
         targets = [Target(t.name, tuple(loc([t.position])[0]), t.priority) for t in targets]
 
     inst = Instance(name=name, path=path, launch=launch, fleet=fleet, polygon=polygon,

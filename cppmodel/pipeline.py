@@ -97,7 +97,7 @@ def run(inst: Instance, method: str, cfg: Config | None = None, *, seed: int = 0
             if bad:
                 raise PlanError(f"plan from method '{method}' breaks targets-first: " + "; ".join(bad))
         if inst.targets:
-            plan = plan.with_(targets=target_reports(inst, sweep.rows, graph, plan, rule))
+            plan = plan.with_(targets=target_reports(inst, sweep.rows, graph, plan, rule, sweep.footprint_m))
     return Run(inst, sweep, graph, plan, rule)
 
 

@@ -51,6 +51,8 @@ class TargetReport:
     entry: Point
     uav: int | None
     detection_time_min: float | None
+    offset_m: float | None = None
+    in_footprint: bool | None = None
 
 
 @dataclass(frozen=True)
@@ -89,13 +91,8 @@ def uav_route(graph: Graph, k: int, seq: Sequence_) -> UavRoute:
     """UAV k's (1-based) route and times (eq 3) for a sequence of oriented rows."""
     if not seq:
         return UavRoute(k, (), (), (), 0.0, 0.0, 0.0)
-    t = graph.times[k - 1]
-    nodes = [0]
-    for r, rev in seq:
-        a, b = graph.row_nodes(r)
-        nodes += [b, a] if rev else [a, b]
-    nodes.append(0)
-    flight = float(sum(t[i, j] for i, j in zip(nodes, nodes[1:])))
+    nodes = graph.node_path(seq) + [0]
+    flight = graph.flight(k - 1, seq)
     delay = graph.delay(k)
     route = tuple((float(graph.points[i, 0]), float(graph.points[i, 1])) for i in nodes)
     return UavRoute(k, tuple(r for r, _ in seq), tuple(bool(v) for _, v in seq), route,

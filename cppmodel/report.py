@@ -42,10 +42,12 @@ def plan_dict(run: Run) -> dict:
         "target_rule": run.rule,
         "targets": [
             {"name": t.name, "priority": t.priority, "position": out([t.position])[0], "row": t.row,
-             "entry": out([t.entry])[0], "uav": t.uav, "detection_time_min": _r(t.detection_time_min)}
+             "entry": out([t.entry])[0], "uav": t.uav, "detection_time_min": _r(t.detection_time_min),
+             "offset_m": _r(t.offset_m, 3), "in_footprint": t.in_footprint}
             for t in plan.targets],
         "uavs": [
             {"uav": u.uav, "launch_delay_min": _r(u.launch_delay_min), "flight_min": _r(u.flight_min),
+             "speed_m_per_s": inst.fleet.speeds_m_per_s[u.uav - 1],
              "time_min": _r(u.time_min), "route": out(u.route), "rows": list(u.rows),
              "reversed": list(u.reversed)}
             for u in plan.uavs],
@@ -83,5 +85,6 @@ def summary(run: Run) -> str:
         lines.append(f"{u.uav:>4} {u.launch_delay_min:>7.3f} {u.flight_min:>8.4f} {u.time_min:>8.4f}  {rows}")
     for t in p.targets:
         when = "-" if t.detection_time_min is None else f"{t.detection_time_min:.3f} min"
-        lines.append(f"target {t.priority} {t.name!r}: row {t.row}, UAV {t.uav}, detected at {when}")
+        seen = "" if t.in_footprint is not False else f" (nominal: row {t.row} passes {t.offset_m:.0f} m away, outside the footprint)"
+        lines.append(f"target {t.priority} {t.name!r}: row {t.row}, UAV {t.uav}, detected at {when}{seen}")
     return "\n".join(lines)

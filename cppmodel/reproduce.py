@@ -164,7 +164,8 @@ def reproduce(out: str = "results", config: str | None = None, seed: int | None 
                              "flight_min": uv.flight_min, "time_min": uv.time_min, "rows": " ".join(map(str, uv.rows))})
         for t in p.targets:
             tgt_rows.append({**key, "seed": s, "target": t.name, "priority": t.priority, "row": t.row,
-                             "uav": t.uav, "detection_time_min": t.detection_time_min})
+                             "uav": t.uav, "detection_time_min": t.detection_time_min,
+                             "offset_m": t.offset_m, "in_footprint": t.in_footprint})
         if p.has_routes:
             from cppmodel.report import turning_points
 
@@ -302,10 +303,12 @@ def _markdown(g, tsz: pd.DataFrame, ce: pd.DataFrame, pvo: pd.DataFrame, tgt: pd
             det = ""
             if not tgt.empty:
                 d = tgt[(tgt.island == isl["name"]) & (tgt.uavs == u) & (tgt.operators == o) & (tgt.method == "priority")]
-                det = "; ".join(f"{t.priority}: {t.detection_time_min:.2f}" for t in d.itertuples())
+                det = "; ".join(f"{t.priority}: {t.detection_time_min:.2f}{'' if t.in_footprint is not False else '*'}"
+                                for t in d.itertuples())
             rows.append([isl["name"], f"{o}/{u}", *cells, pr, det])
     out = ["T_sz, makespan (min), O operators / M UAVs; printed = the paper's priority time; "
-           "detection = each target's detection time (min) under priority\n",
+           "detection = each target's detection time (min) under priority, * = nominal: the search row "
+           "passes outside the footprint (the paper's target rule)\n",
            _md_table(["island", "O/M", *methods, "printed", "detection (priority)"], rows)]
     if not ce.empty:
         cm = ce.groupby(["island", "uavs", "operators", "method"])["ce"].median()

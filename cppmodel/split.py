@@ -61,14 +61,7 @@ def route_flight(graph: Graph, k: int, seq: Sequence[tuple[int, bool]]) -> float
     float
         Flight minutes without the launch delay; 0 for an empty sequence.
     """
-    if not seq:
-        return 0.0
-    t = graph.times[k]
-    nodes = [0]
-    for o in encode(seq):
-        nodes += [o + 1, (o ^ 1) + 1]
-    nodes.append(0)
-    return float(sum(t[i, j] for i, j in zip(nodes, nodes[1:])))
+    return graph.flight(k, seq)
 
 
 def makespan(graph: Graph, seqs: Sequence[Sequence[tuple[int, bool]]]) -> float:

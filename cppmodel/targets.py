@@ -25,13 +25,27 @@ of that row nearest the target: launch delay plus flight up to that point.
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import numpy as np
 
-from cppmodel.exact import PriorityRows
 from cppmodel.graph import Graph
 from cppmodel.instance import Instance, Row, Target
 from cppmodel.plan import Plan, TargetReport
+
+
+@dataclass(frozen=True)
+class PriorityRows:
+    """Target rows in priority order, each with its entry orientation and target count.
+
+    ``reversed[i]`` is True when row ``rows[i]`` is entered at its end; ``counts[i]`` is how
+    many targets it holds (at most ``max_per_uav`` targets per UAV; None: no limit).
+    """
+
+    rows: tuple[int, ...]
+    reversed: tuple[bool, ...]
+    counts: tuple[int, ...]
+    max_per_uav: int | None = 3
 
 
 def _seg_dist(p, a, b) -> tuple[float, float]:
@@ -71,32 +85,33 @@ def priority_rows(inst: Instance, rows: tuple[Row, ...], rule: str,
 
 
 def target_reports(inst: Instance, rows: tuple[Row, ...], graph: Graph, plan: Plan,
-                   rule: str) -> tuple[TargetReport, ...]:
-    """Each target's row, entry, UAV and detection time in ``plan`` (any method)."""
+                   rule: str, footprint_m: float | None = None) -> tuple[TargetReport, ...]:
+    """Each target's search row, entry, UAV and detection time in ``plan`` (any method).
+
+    ``offset_m`` is the target's distance from its search row and ``in_footprint`` whether
+    that is within half the footprint (None without a sensor): under the ``paper`` rule a
+    search row need not see its target, and then the detection time is only nominal.
+    """
     out = []
     for t in sorted(inst.targets, key=lambda t: t.priority):
         r, e = search_row(t, rows, rule)
         entry = rows[r].end if e else rows[r].start
+        offset, _ = _seg_dist(t.position, rows[r].start, rows[r].end)
+        seen = None if footprint_m is None else offset <= footprint_m / 2 + 1e-9
         uav, when = None, None
         for u in plan.uavs:
             if r not in u.rows:
                 continue
             uav = u.uav
             tt = graph.times[u.uav - 1]
-            clock, node = u.launch_delay_min, 0
-            for rr, rv in zip(u.rows, u.reversed):
-                a, b = graph.row_nodes(rr)
-                if rv:
-                    a, b = b, a
-                clock += tt[node, a]
-                if rr == r:
-                    _, s = _seg_dist(t.position, graph.points[a], graph.points[b])
-                    when = clock + s * tt[a, b]
-                    break
-                clock += tt[a, b]
-                node = b
+            i = u.rows.index(r)
+            nodes = graph.node_path(list(zip(u.rows, u.reversed))[: i + 1])
+            clock = u.launch_delay_min + sum(tt[p, q] for p, q in zip(nodes[:-1], nodes[1:-1]))
+            a, b = nodes[-2], nodes[-1]
+            _, s = _seg_dist(t.position, graph.points[a], graph.points[b])
+            when = float(clock + s * tt[a, b])
             break
-        out.append(TargetReport(t.name, t.priority, t.position, r, entry, uav, when))
+        out.append(TargetReport(t.name, t.priority, t.position, r, entry, uav, when, offset, seen))
     return tuple(out)
 
 

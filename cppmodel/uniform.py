@@ -4,13 +4,15 @@ The rows are cut into M blocks of adjacent rows whose sizes differ by at most on
 larger blocks first across the area: 3, 3, 2 for Jinghong's 8 rows and 3 UAVs). Each
 block is flown boustrophedon, from whichever of its four corners gives the shortest
 route, and the blocks are given to the UAVs in the order that minimises the makespan
-(all M! orders are tried; M is small). Targets are ignored: this is the paper's
+(all orders are tried up to 7 UAVs; beyond, the longest block goes to the earliest
+launch). Targets are ignored: this is the paper's
 comparison without priority and without balancing by time.
 """
 
 from __future__ import annotations
 
 import itertools
+import math
 import time
 
 import numpy as np
@@ -23,19 +25,11 @@ Seq = list[tuple[int, bool]]
 
 def boustrophedon(graph: Graph, k: int, rows: list[int]) -> tuple[float, Seq]:
     """The shortest closed boustrophedon of UAV k (0-based) over ``rows``, of 4 corners."""
-    t = np.asarray(graph.times[k])
     best = (np.inf, [])
     for order in (rows, rows[::-1]):
         for first_rev in (False, True):
             seq = [(r, bool(first_rev ^ (i % 2 == 1))) for i, r in enumerate(order)]
-            node, flight = 0, 0.0
-            for r, rev in seq:
-                a, b = graph.row_nodes(r)
-                if rev:
-                    a, b = b, a
-                flight += t[node, a] + t[a, b]
-                node = b
-            flight += t[node, 0]
+            flight = graph.flight(k, seq)
             if flight < best[0]:
                 best = (flight, seq)
     return best
@@ -52,6 +46,19 @@ def uniform_blocks(n_rows: int, n_uavs: int) -> list[list[int]]:
     return out
 
 
+MAX_ORDERS = 5040  # 7 UAVs; beyond, the longest block goes to the earliest launch
+
+
+def _longest_first(graph: Graph, blocks, tours) -> tuple[int, ...]:
+    """Blocks by decreasing flight (of UAV 1) to UAVs by increasing launch delay."""
+    by_len = sorted(range(len(blocks)), key=lambda b: -tours[b, 0][0])
+    by_delay = sorted(range(graph.uavs), key=lambda k: (graph.delay(k + 1), k))
+    perm = [0] * len(blocks)
+    for b, k in zip(by_len, by_delay):
+        perm[b] = k
+    return tuple(perm)
+
+
 def solve_uniform(graph: Graph, *, instance: str = "") -> Plan:
     """The uniform decomposition's plan, blocks assigned to UAVs in the best order."""
     t0 = time.perf_counter()
@@ -59,7 +66,11 @@ def solve_uniform(graph: Graph, *, instance: str = "") -> Plan:
     lim = graph.max_flight_time_min
     tours = {(b, k): boustrophedon(graph, k, blk) for b, blk in enumerate(blocks) for k in range(graph.uavs)}
     best = None
-    for perm in itertools.permutations(range(graph.uavs), len(blocks)):
+    if math.perm(graph.uavs, len(blocks)) > MAX_ORDERS:
+        orders = [_longest_first(graph, blocks, tours)]
+    else:
+        orders = itertools.permutations(range(graph.uavs), len(blocks))
+    for perm in orders:
         times = [tours[b, k][0] + graph.delay(k + 1) for b, k in enumerate(perm)]
         if lim is not None and any(tours[b, k][0] > lim for b, k in enumerate(perm)):
             continue

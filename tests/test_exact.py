@@ -14,7 +14,8 @@ from conftest import (SPEED_M_PER_MIN, brute_force_makespan, convex_polygons, eq
 from cppmodel.checker import check_plan, plan_problems
 from cppmodel.config import Config, SolverConfig
 from cppmodel.decomposition import solve_priority
-from cppmodel.exact import PriorityRows, solve_exact
+from cppmodel.exact import solve_exact
+from cppmodel.targets import PriorityRows
 from cppmodel.geometry import generate_rows
 from cppmodel.graph import build_graph
 from cppmodel.targets import priority_rows, targets_first_ok

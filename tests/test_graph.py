@@ -47,7 +47,6 @@ def test_per_uav_speeds():
                           "rows": [{"start": list(a), "end": list(b)} for a, b in ROWS]})
     g = graph_of(inst)
     assert np.all(g.speeds[0] == 600.0) and np.all(g.speeds[1] == 1200.0)
-    assert g.uniform_speed() is None
     assert g.times[0, 1, 2] == pytest.approx(2 * g.times[1, 1, 2])
 
 

@@ -13,7 +13,8 @@ from shapely.geometry import MultiPoint, Polygon
 from cppmodel.aco import AcoParams, solve_aco
 from cppmodel.checker import check_plan
 from cppmodel.errors import InputError
-from cppmodel.exact import PriorityRows, solve_exact
+from cppmodel.exact import solve_exact
+from cppmodel.targets import PriorityRows
 from cppmodel.gd import GdParams, solve_gd
 from cppmodel.geometry import generate_rows, min_width_direction
 from cppmodel.graph import Graph, build_graph

@@ -169,7 +169,7 @@ def test_pyomo_solve_on_a_dat_file_from_cppmodel_dat(tmp_path):
 def test_priority_model_instantiates_with_decomposition_data():
     """models/priority.py takes the decomposition's data dict and its solution is a valid plan."""
     from cppmodel.decomposition import solve_priority
-    from cppmodel.exact import PriorityRows
+    from cppmodel.targets import PriorityRows
     from cppmodel.targets import targets_first_ok
 
     g = graph_of(load_instance(DATA / "tiny_rows3.toml"))

@@ -11,7 +11,7 @@ from conftest import INSTANCES, PRINTED, SPEED_M_PER_MIN, eq3_delay, make_instan
 from cppmodel.checker import plan_problems
 from cppmodel.config import Config
 from cppmodel.errors import InputError
-from cppmodel.exact import PriorityRows
+from cppmodel.targets import PriorityRows
 from cppmodel.geometry import generate_rows
 from cppmodel.graph import build_graph
 from cppmodel.instance import load_instance
