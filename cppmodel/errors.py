@@ -18,4 +18,7 @@ class SolverUnavailable(InputError):
 
 
 class PlanError(RuntimeError):
-    """A plan failed the independent checker (a bug, or a foreign plan that is wrong)."""
+    """A plan of one of cppmodel's own methods failed the independent checker: a bug.
+
+    (Foreign plans are checked by ``cppmodel evaluate``, which reports their problems.)
+    """

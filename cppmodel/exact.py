@@ -242,11 +242,11 @@ def _used_first(graph: Graph, cls: list[int], masks: list[int]) -> list[int]:
 def _why_infeasible(graph: Graph, tours: _Tours, cost: list[np.ndarray], prio) -> str:
     lim = graph.max_flight_time_min
     if lim is not None:
-        for r in range(graph.n_rows):
-            single = min(tours.tour[c][1 << r] for c in set(tours.cls))
-            if single > lim + 1e-9:
-                return (f"row {r} alone needs {single:.2f} min of flight (out and back), more than "
-                        f"max_flight_time_min = {lim:g}; no plan can keep the endurance limit.")
+        single = [min(tours.tour[c][1 << r] for c in set(tours.cls)) for r in range(graph.n_rows)]
+        worst = int(np.argmax(single))
+        if single[worst] > lim + 1e-9:
+            return (f"row {worst} alone needs {single[worst]:.2f} min of flight (out and back), more than "
+                    f"max_flight_time_min = {lim:g}; no plan can keep the endurance limit.")
         return (f"the rows cannot be split among {graph.uavs} UAVs so that each flies at most "
                 f"max_flight_time_min = {lim:g} min; add UAVs or raise the limit.")
     if prio is not None and prio.max_per_uav is not None:
