@@ -28,7 +28,9 @@ DATA = TESTS / "data"
 ROOT = TESTS.parent
 INSTANCES = ROOT / "instances"
 PRINTED = INSTANCES / "printed"
-APPENDIX_B = ROOT.parent / "shared" / "paper" / "appendix_b.json"
+# the paper's printed numbers, a copy of the project's shared/paper/appendix_b.json kept in
+# the repo so that the tests run on any clone
+APPENDIX_B = ROOT / "tests" / "data" / "appendix_b.json"
 
 SPEED_M_PER_MIN = 12.5 * 60.0  # the paper's UAVs: 12.5 m/s
 SETUP_MIN = 2.0                # and 2 min of setup per UAV
@@ -234,5 +236,5 @@ def cli_json(*args, **kw) -> tuple[dict, subprocess.CompletedProcess]:
 
 
 def appendix_b() -> dict:
-    """The paper's printed numbers (../shared/paper/appendix_b.json)."""
+    """The paper's printed numbers (tests/data/appendix_b.json)."""
     return json.loads(APPENDIX_B.read_text(encoding="utf-8"))

@@ -163,7 +163,8 @@ def test_solve_out_writes_plan_json_and_turning_points(tmp_path):
         table = list(csv.DictReader(fh))
     for u in d["uavs"]:
         pts = [(float(r["x"]), float(r["y"])) for r in table if int(r["uav"]) == u["uav"]]
-        assert pts == pytest.approx([tuple(p) for p in u["route"][1:-1]])
+        flat = [c for p in pts for c in p]
+        assert flat == pytest.approx([c for p in u["route"][1:-1] for c in p])
         assert [int(r["row"]) for r in table if int(r["uav"]) == u["uav"]] == [r for r in u["rows"] for _ in (0, 1)]
 
 

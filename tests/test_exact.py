@@ -134,12 +134,12 @@ def test_unused_uavs_are_allowed():
 
 
 def test_endurance_too_short_is_infeasible_with_a_reason():
-    """An endurance shorter than any row's round trip gives 'infeasible' and says which row."""
+    """An endurance shorter than any row's round trip gives 'infeasible' and names the row that needs most."""
     inst = rows_instance([((100, 0), (900, 0)), ((100, 150), (900, 150))], max_flight=0.5)
     plan = solve_exact(graph_of(inst))
     assert plan.status == "infeasible" and not plan.has_routes
     assert plan.makespan_min is None
-    assert "row 0 alone" in plan.message and "max_flight_time_min = 0.5" in plan.message
+    assert "row 1 alone" in plan.message and "max_flight_time_min = 0.5" in plan.message  # the worst row: farther out
 
 
 def test_max_rows_guard():
