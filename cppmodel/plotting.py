@@ -74,20 +74,34 @@ def plot_uav_times(tsz_uav: pd.DataFrame, island: str, ax=None):
     return ax
 
 
-def plot_ce(ce: pd.DataFrame, methods=("aco", "gd"), ax=None):
-    """Fig. 12: coverage efficiency CE (eq 12) of the proposed method vs ACO and GD."""
-    if ax is None:
-        _, ax = plt.subplots(figsize=(9, 4))
+def plot_ce(ce: pd.DataFrame, methods=("aco", "gd"), axes=None):
+    """Fig. 12: coverage efficiency CE (eq 12) of the decomposition vs the comparison methods.
+
+    One panel per island; bars per fleet (O operators / M UAVs) and method. Returns the figure.
+    """
     d = ce[ce.method.isin(methods)]
-    if d.empty:
-        ax.set_title("no CE rows for " + ", ".join(methods))
-        return ax
-    d = d.assign(setting=d.island + "\n" + d.uavs.astype(str) + " UAVs")
-    piv = d.pivot_table(index="setting", columns="method", values="ce", aggfunc="first", sort=False)
-    (100 * piv).plot.bar(ax=ax, rot=0, width=0.8)
-    ax.axhline(0, color="black", lw=0.8)
-    ax.set_ylabel("CE (%)  > 0: priority is faster")
-    ax.set_xlabel("")
-    ax.set_title("Coverage efficiency of the decomposition vs ACO and GD (Fig. 12)")
-    ax.tick_params(axis="x", labelsize=6)
-    return ax
+    islands = list(dict.fromkeys(d.island)) or ["(no CE rows)"]
+    if axes is None:
+        fig, axes = plt.subplots(1, len(islands), figsize=(3.2 * len(islands) + 1, 3.8), sharey=True, squeeze=False)
+        axes = axes[0]
+    fig = axes[0].figure
+    for ax, isl in zip(axes, islands):
+        di = d[d.island == isl]
+        if di.empty:
+            ax.set_title(isl)
+            continue
+        di = di.assign(fleet=di.operators.astype(str) + "/" + di.uavs.astype(str))
+        order = sorted(set(zip(di.uavs, di.operators)))
+        piv = di.pivot_table(index="fleet", columns="method", values="ce", aggfunc="median")
+        piv = piv.reindex([f"{o}/{u}" for u, o in order])[[m for m in methods if m in set(di.method)]]
+        (100 * piv).plot.bar(ax=ax, rot=0, width=0.8, legend=False,
+                             color=COLOURS[2:2 + piv.shape[1]])
+        ax.axhline(0, color="black", lw=0.8)
+        ax.set_title(isl, fontsize=9)
+        ax.set_xlabel("operators / UAVs")
+    axes[0].set_ylabel("CE (%)   > 0: the decomposition is faster")
+    handles, labels = axes[0].get_legend_handles_labels()
+    fig.legend(handles, labels, loc="upper right", fontsize=8)
+    fig.suptitle("Coverage efficiency CE = (T_x - T_0) / T_0 of the decomposition (Fig. 12)", fontsize=10)
+    fig.tight_layout(rect=(0, 0, 0.9, 0.95))
+    return fig

@@ -275,9 +275,7 @@ def _figures(out: Path, g, results, uav_df: pd.DataFrame, ce_df: pd.DataFrame) -
                 write_figure(out / f"fig11_{_slug(isl['name'])}.png", fig)
                 plt.close(fig)
     if not ce_df.empty:
-        fig, ax = plt.subplots(figsize=(10, 4))
-        plot_ce(ce_df.groupby(["island", "uavs", "operators", "method"], sort=False, as_index=False)["ce"].median(),
-                methods=("aco-priority", "gd-priority", "aco", "gd"), ax=ax)
+        fig = plot_ce(ce_df, methods=("aco", "gd", "aco-priority", "gd-priority"))
         write_figure(out / "fig12_ce.png", fig)
         plt.close(fig)
 
