@@ -18,7 +18,6 @@ Our reading of the paper's vague points (README, "Reading the paper"):
 
 from __future__ import annotations
 
-import math
 import time
 
 import numpy as np

@@ -79,19 +79,14 @@ def routes_from_x(inst, graph: Graph) -> list[list[tuple[int, bool]]]:
 
 
 def warm_start(inst, graph: Graph, seqs) -> None:
-    """Set X (and the other variables) to the values of a known plan."""
+    """Set X, u, m, T_k and T to the values of a known plan (a MIP start)."""
     for v in inst.X.values():
         v.set_value(0)
-    used = 0
-    order = 1
+    order, times = 1, []
     for k, seq in enumerate(seqs, start=1):
-        node, t = 1, 0.0
-        if seq:
-            used += 1
+        node = 1
         for r, rev in seq:
-            a, b = 2 * r + 2, 2 * r + 3
-            if rev:
-                a, b = b, a
+            a, b = (2 * r + 3, 2 * r + 2) if rev else (2 * r + 2, 2 * r + 3)
             inst.X[node, a, k].set_value(1)
             inst.X[a, b, k].set_value(1)
             inst.u[a].set_value(order)
@@ -100,7 +95,10 @@ def warm_start(inst, graph: Graph, seqs) -> None:
             node = b
         if seq:
             inst.X[node, 1, k].set_value(1)
-    inst.m.set_value(used)
+        times.append(graph.flight(k - 1, seq) + (graph.delay(k) if seq else 0.0))
+        inst.T_k[k].set_value(times[-1])
+    inst.m.set_value(sum(1 for s in seqs if s))
+    inst.T.set_value(max(times, default=0.0))
 
 
 def solve_milp(graph: Graph, cfg: Config, *, instance: str = "", model: str = "coverage",

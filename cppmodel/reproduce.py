@@ -137,7 +137,7 @@ def reproduce(out: str = "results", config: str | None = None, seed: int | None 
     g = load_grid(grid or default_grid())
     seeds = [seed] if seed is not None else g["seeds"]
     out = Path(out)
-    tsz, ce_rows, tps, uav_rows, tgt_rows, maps = [], [], [], [], [], []
+    tsz, ce_rows, tps, uav_rows, tgt_rows = [], [], [], [], []
     jobs = []
     for isl in g["islands"]:
         inst0 = load_instance(isl["instance"])

@@ -140,7 +140,10 @@ def _solve_legacy(m, cfg: SolverConfig) -> SolveResult:
     opt = pyo.SolverFactory(cfg.name)
     options = dict(cfg.options)
     if cfg.name in _TIME_LIMIT_OPTION:
-        options.setdefault(_TIME_LIMIT_OPTION[cfg.name], cfg.time_limit_s)
+        limit = cfg.time_limit_s
+        if cfg.name == "glpk":  # glpsol takes whole seconds
+            limit = max(1, math.ceil(limit))
+        options.setdefault(_TIME_LIMIT_OPTION[cfg.name], limit)
     if cfg.name in _GAP_OPTION:
         options.setdefault(_GAP_OPTION[cfg.name], cfg.mip_gap)
     t0 = time.perf_counter()
@@ -157,7 +160,13 @@ def _solve_legacy(m, cfg: SolverConfig) -> SolveResult:
         SolutionStatus.optimal, SolutionStatus.feasible, SolutionStatus.bestSoFar, SolutionStatus.stoppedByLimit)
     if not has_sol:
         return SolveResult("no_solution", None, None, None, secs, None, f"no incumbent ({tc})")
-    m.solutions.load_from(results)
+    quiet = logging.getLogger("pyomo.core")  # "loading an 'aborted' result": expected at a limit
+    level = quiet.level
+    quiet.setLevel(logging.ERROR)
+    try:
+        m.solutions.load_from(results)
+    finally:
+        quiet.setLevel(level)
     obj = pyo.value(next(m.component_objects(pyo.Objective, active=True)))
     lb = results.problem.lower_bound
     bound = float(lb) if lb is not None and math.isfinite(float(lb)) else None

@@ -238,3 +238,11 @@ def cli_json(*args, **kw) -> tuple[dict, subprocess.CompletedProcess]:
 def appendix_b() -> dict:
     """The paper's printed numbers (tests/data/appendix_b.json)."""
     return json.loads(APPENDIX_B.read_text(encoding="utf-8"))
+
+
+def graph_of(inst):
+    """The graph of an instance's rows."""
+    from cppmodel.geometry import generate_rows
+    from cppmodel.graph import build_graph
+
+    return build_graph(inst, generate_rows(inst).rows)

@@ -9,7 +9,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from conftest import (SPEED_M_PER_MIN, brute_force_makespan, convex_polygons, eq3_time,
+from conftest import (SPEED_M_PER_MIN, brute_force_makespan, convex_polygons, eq3_time, graph_of,
                       make_instance, min_width_brute, random_rows, rows_instance)
 from cppmodel.checker import check_plan, plan_problems
 from cppmodel.config import Config, SolverConfig
@@ -23,11 +23,6 @@ from cppmodel.targets import priority_rows, targets_first_ok
 SEEDS = range(40)
 PROPERTY = settings(max_examples=25, deadline=None, derandomize=True,
                     suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much])
-
-
-def graph_of(inst):
-    """The graph of an instance's rows."""
-    return build_graph(inst, generate_rows(inst).rows)
 
 
 def fleet_for(rng):

@@ -7,17 +7,11 @@ import math
 import numpy as np
 import pytest
 
-from conftest import SPEED_M_PER_MIN, make_instance, rows_instance
-from cppmodel.geometry import generate_rows
-from cppmodel.graph import Graph, build_graph
+from conftest import SPEED_M_PER_MIN, make_instance, rows_instance, graph_of
+from cppmodel.graph import Graph
 from cppmodel.milp import load_model
 
 ROWS = [((100.0, 100.0), (900.0, 100.0)), ((100.0, 250.0), (900.0, 300.0)), ((50.0, 400.0), (950.0, 420.0))]
-
-
-def graph_of(inst):
-    """The graph of an instance's rows."""
-    return build_graph(inst, generate_rows(inst).rows)
 
 
 def test_node_numbering_follows_the_paper():

@@ -11,13 +11,11 @@ import numpy as np
 import pytest
 import pyomo.environ as pyo
 
-from conftest import DATA, cli, cli_json, random_rows, rows_instance
+from conftest import DATA, cli, cli_json, random_rows, rows_instance, graph_of
 from cppmodel.checker import plan_problems
 from cppmodel.config import Config, SolverConfig
 from cppmodel.errors import InputError, SolverUnavailable
 from cppmodel.exact import solve_exact
-from cppmodel.geometry import generate_rows
-from cppmodel.graph import build_graph
 from cppmodel.instance import load_instance
 from cppmodel.milp import load_model, solve_milp
 
@@ -25,11 +23,6 @@ CFG = Config(solver=SolverConfig(time_limit_s=30.0))
 
 # (seed, rows, UAVs, operators): 3-4 rows with 2 UAVs, and 3 rows with 3 UAVs
 CASES = [(0, 3, 2, 1), (1, 3, 2, 2), (2, 4, 2, 1), (3, 4, 2, 2), (4, 3, 3, 1), (5, 3, 3, 2)]
-
-
-def graph_of(inst):
-    """The graph of an instance's rows."""
-    return build_graph(inst, generate_rows(inst).rows)
 
 
 @pytest.mark.parametrize("seed, n_rows, m, o", CASES)
@@ -201,3 +194,15 @@ def test_pyomo_solve_priority_model_on_cppmodel_dat(tmp_path):
     assert results["Solver"][0]["Termination condition"] == "optimal"
     plan = run(load_instance(inst_path), "priority", Config()).plan
     assert results["Problem"][0]["Upper bound"] == pytest.approx(plan.makespan_min, abs=1e-6)
+
+
+def test_warm_start_gives_the_exact_incumbent_at_once():
+    """With milp.warm_start, HiGHS starts from the DP's plan: a 1 s solve already holds the optimum."""
+    from cppmodel.config import Config, SolverConfig
+    from cppmodel.pipeline import run
+
+    inst = load_instance(DATA / "tiny_rows6_3uav.toml")
+    cfg = Config(solver=SolverConfig(time_limit_s=1.0), milp_warm_start=True)
+    plan = run(inst, "milp", cfg).plan
+    assert plan.status in ("optimal", "feasible")
+    assert plan.makespan_min == pytest.approx(solve_exact(graph_of(inst)).makespan_min, abs=1e-6)
