@@ -12,13 +12,20 @@ from __future__ import annotations
 import itertools
 import json
 import math
+import os
 import shutil
 import subprocess
 import sys
 from pathlib import Path
 
 import numpy as np
-from hypothesis import assume
+from hypothesis import assume, settings
+
+# Property tests are derandomised: every run (CI included) draws the same examples, so a
+# failure reproduces and a green run is not luck. Set HYPOTHESIS_PROFILE=explore to roam.
+settings.register_profile("ci", derandomize=True)
+settings.register_profile("explore", derandomize=False, max_examples=500)
+settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "ci"))
 from hypothesis import strategies as st
 
 from cppmodel.instance import parse_instance

@@ -167,7 +167,7 @@ def test_local_frame_keeps_distance_and_bearing(lon0, lat0, x, y):
     """x east / y north metres land at distance hypot(x, y) and bearing atan2(x, y)."""
     lon, lat = local_frame_lonlat([(x, y)], (lon0, lat0))[0]
     azimuth, _, distance = GEOD.inv(lon0, lat0, lon, lat)
-    assert distance == pytest.approx(math.hypot(x, y), abs=1e-4)
+    assert distance == pytest.approx(math.hypot(x, y), abs=1e-3)  # 1 mm: PROJ's aeqd round trip
     if math.hypot(x, y) > 1.0:
         expected = math.degrees(math.atan2(x, y))
         assert (azimuth - expected + 180) % 360 - 180 == pytest.approx(0, abs=1e-4)
