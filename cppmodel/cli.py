@@ -47,7 +47,7 @@ def cmd_rows(args) -> int:
         return 0
     print(f"{inst.name}  ({inst.path})")
     print(f"sweep angle {s.sweep_angle_deg:.4f} deg   h_min {s.h_min_m:.3f} m   N_l {s.n_rows}   "
-          f"d_l {s.spacing_m:.3f} m   footprint {s.footprint_m if s.footprint_m is not None else '-'} m"
+          f"d_l {s.spacing_m:.3f} m   footprint {'-' if s.footprint_m is None else f'{s.footprint_m:.3f}'} m"
           + (f"   {len(s.rows)} segments" if len(s.rows) != s.n_rows else ""))
     if inst.polygon is not None and s.footprint_m:
         print(f"covered fraction of the area: {covered_fraction(area_polygon(inst), s.rows, s.footprint_m):.4f}")
@@ -68,10 +68,10 @@ def cmd_solve(args) -> int:
 
     cfg = load_config(args.config).with_solver(args.solver, args.time_limit)
     origin = _origin(args.origin)  # flags first: fail before solving
-    if args.method in ("milp", "priority"):
+    if args.method in ("milp", "priority") or args.solver or args.config:
         from cppmodel.solvers import check_solver
 
-        check_solver(cfg.solver)  # before any model is built
+        check_solver(cfg.solver, flag="--solver" if args.solver else "solver.name")  # before any model
     inst = _load(args)
     result = run(inst, args.method, cfg, seed=args.seed, model=args.model)
     d = plan_dict(result)

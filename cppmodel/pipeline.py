@@ -90,6 +90,8 @@ def run(inst: Instance, method: str, cfg: Config | None = None, *, seed: int = 0
                            solve_seconds=plan.solve_seconds, solver=plan.solver, stats=plan.stats,
                            message="the model's solution breaks eqs 3-9 (" + "; ".join(problems)
                                    + "); check the model's constraints")
+    if plan.has_routes and plan.bound_min is None:
+        plan = _with_proven_bound(plan, graph, prio if method in PRIORITY_METHODS else None, cfg)
     if plan.has_routes:
         check_plan(plan, graph)
         if method in PRIORITY_METHODS:
@@ -99,6 +101,25 @@ def run(inst: Instance, method: str, cfg: Config | None = None, *, seed: int = 0
         if inst.targets:
             plan = plan.with_(targets=target_reports(inst, sweep.rows, graph, plan, rule, sweep.footprint_m))
     return Run(inst, sweep, graph, plan, rule)
+
+
+def _with_proven_bound(plan: Plan, graph: Graph, prio, cfg: Config) -> Plan:
+    """A heuristic plan's bound and gap, from the exact DP's optimum of the same problem.
+
+    Heuristics prove nothing; where the DP can run (at most ``exact.max_rows`` rows, a
+    few milliseconds at paper size) its optimum is a proven lower bound, so every plan
+    reports how far it is from the best possible. The status stays ``feasible``.
+    """
+    if graph.n_rows > cfg.exact_max_rows:
+        return plan
+    from cppmodel.exact import solve_exact
+
+    best = solve_exact(graph, prio=prio, max_rows=cfg.exact_max_rows)
+    if not best.has_routes or plan.makespan_min is None or plan.makespan_min <= 0:
+        return plan
+    gap = max(0.0, (plan.makespan_min - best.makespan_min) / plan.makespan_min)
+    return plan.with_(bound_min=best.makespan_min, gap=0.0 if gap < 1e-12 else gap,
+                      stats={**plan.stats, "bound_from": best.method})
 
 
 def _heuristic(graph, method, cfg, seed, name, prio) -> Plan:

@@ -43,8 +43,11 @@ class SolveResult:
     message: str = ""
 
 
-def check_solver(cfg: SolverConfig) -> None:
-    """Raise :class:`SolverUnavailable` (exit 2) if ``cfg.name`` cannot be run here."""
+def check_solver(cfg: SolverConfig, flag: str = "solver.name") -> None:
+    """Raise :class:`SolverUnavailable` (exit 2) if ``cfg.name`` cannot be run here.
+
+    ``flag`` names where the name came from in the message (a config key or a CLI flag).
+    """
     if cfg.name == "highs":
         try:
             from pyomo.contrib.appsi.solvers.highs import Highs
@@ -65,7 +68,7 @@ def check_solver(cfg: SolverConfig) -> None:
         ok = False
     if not ok:
         raise SolverUnavailable(
-            f"solver '{cfg.name}' (config key solver.name) is not available here: it is not installed or "
+            f"solver '{cfg.name}' ({'config key ' if flag == 'solver.name' else ''}{flag}) is not available here: it is not installed or "
             f"Pyomo does not know it; install it, or use name = \"highs\" (pip install highspy)."
         )
 

@@ -238,3 +238,20 @@ def test_params_from_dict_known_keys():
     p = AcoParams.from_dict({"ants": 8, "beta": 2})
     assert p.ants == 8 and p.beta == 2.0 and p.rho == AcoParams().rho
     assert GdParams.from_dict({"restarts": 3}).restarts == 3
+
+
+@pytest.mark.parametrize("method", ["gd", "aco", "uniform", "priority", "gd-priority"])
+def test_heuristic_plans_report_the_proven_bound(method):
+    """Through the pipeline, a heuristic plan's bound is the DP's optimum of the same problem, its gap from it."""
+    from cppmodel.config import Config
+    from cppmodel.pipeline import PRIORITY_METHODS, run
+    from cppmodel.targets import priority_rows
+
+    inst = load_instance(ROOT / "instances" / "hongxiu.toml").with_fleet(2, 1)
+    cfg = Config(aco={"iterations": 20, "ants": 8})
+    r = run(inst, method, cfg)
+    prio = priority_rows(inst, r.sweep.rows, r.rule) if method in PRIORITY_METHODS else None
+    best = solve_exact(r.graph, prio=prio).makespan_min
+    assert r.plan.status == "feasible"
+    assert r.plan.bound_min == pytest.approx(best)
+    assert r.plan.gap == pytest.approx((r.plan.makespan_min - best) / r.plan.makespan_min, abs=1e-12)

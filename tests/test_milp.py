@@ -197,12 +197,14 @@ def test_pyomo_solve_priority_model_on_cppmodel_dat(tmp_path):
 
 
 def test_warm_start_gives_the_exact_incumbent_at_once():
-    """With milp.warm_start, HiGHS starts from the DP's plan: a 1 s solve already holds the optimum."""
+    """With milp.warm_start HiGHS starts from the DP's plan: stopped at 1 s it is feasible, optimal value, gap > 0."""
     from cppmodel.config import Config, SolverConfig
     from cppmodel.pipeline import run
 
     inst = load_instance(DATA / "tiny_rows6_3uav.toml")
     cfg = Config(solver=SolverConfig(time_limit_s=1.0), milp_warm_start=True)
     plan = run(inst, "milp", cfg).plan
-    assert plan.status in ("optimal", "feasible")
+    # proving this one takes HiGHS well over 10 s here: at 1 s it must stop feasible, with a gap
+    assert plan.status == "feasible" and plan.gap is not None and plan.gap > 0
+    assert plan.bound_min < plan.makespan_min
     assert plan.makespan_min == pytest.approx(solve_exact(graph_of(inst)).makespan_min, abs=1e-6)
