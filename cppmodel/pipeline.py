@@ -9,13 +9,13 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from cppmodel.checker import check_plan
+from cppmodel.checker import plan_problems
 from cppmodel.config import Config
 from cppmodel.errors import InputError, PlanError
 from cppmodel.geometry import Sweep, generate_rows
 from cppmodel.graph import Graph, build_graph
 from cppmodel.instance import Instance
-from cppmodel.plan import Plan
+from cppmodel.plan import Plan, no_plan, relative_gap
 from cppmodel.targets import priority_rows, target_reports, targets_first_ok
 
 METHODS = ("exact", "milp", "priority", "priority-exact", "coverage", "uniform", "aco", "gd",
@@ -80,20 +80,17 @@ def run(inst: Instance, method: str, cfg: Config | None = None, *, seed: int = 0
         plan = solve_uniform(graph, instance=name)
     else:
         plan = _heuristic(graph, method, cfg, seed, name, prio)
-    if plan.has_routes and method == "milp":
-        from cppmodel.checker import plan_problems
-        from cppmodel.plan import no_plan
-
-        problems = plan_problems(plan, graph)
-        if problems:  # an edited model may allow what eqs 3-9 forbid: say so, don't crash
-            plan = no_plan(instance=name, method="milp", status="no_solution", bound_min=plan.bound_min,
-                           solve_seconds=plan.solve_seconds, solver=plan.solver, stats=plan.stats,
-                           message="the model's solution breaks eqs 3-9 (" + "; ".join(problems)
-                                   + "); check the model's constraints")
     if plan.has_routes and plan.bound_min is None:
         plan = _with_proven_bound(plan, graph, prio if method in PRIORITY_METHODS else None, cfg)
+    problems = plan_problems(plan, graph)
+    if problems and method == "milp":  # an edited model may allow what eqs 3-9 forbid: say so
+        plan = no_plan(instance=name, method="milp", status="no_solution", bound_min=plan.bound_min,
+                       solve_seconds=plan.solve_seconds, solver=plan.solver, stats=plan.stats,
+                       message="the model's solution breaks eqs 3-9 (" + "; ".join(problems)
+                               + "); check the model's constraints")
+    elif problems:
+        raise PlanError(f"plan from method '{method}' failed the checker: " + "; ".join(problems))
     if plan.has_routes:
-        check_plan(plan, graph)
         if method in PRIORITY_METHODS:
             bad = targets_first_ok(plan, prio)
             if bad:
@@ -117,8 +114,7 @@ def _with_proven_bound(plan: Plan, graph: Graph, prio, cfg: Config) -> Plan:
     best = solve_exact(graph, prio=prio, max_rows=cfg.exact_max_rows)
     if not best.has_routes or plan.makespan_min is None or plan.makespan_min <= 0:
         return plan
-    gap = max(0.0, (plan.makespan_min - best.makespan_min) / plan.makespan_min)
-    return plan.with_(bound_min=best.makespan_min, gap=0.0 if gap < 1e-12 else gap,
+    return plan.with_(bound_min=best.makespan_min, gap=relative_gap(plan.makespan_min, best.makespan_min),
                       stats={**plan.stats, "bound_from": best.method})
 
 

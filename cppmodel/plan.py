@@ -99,6 +99,14 @@ def uav_route(graph: Graph, k: int, seq: Sequence_) -> UavRoute:
                     delay, flight, flight + delay)
 
 
+def relative_gap(makespan: float | None, bound: float | None) -> float | None:
+    """``(makespan - bound) / makespan``, 0 when equal to rounding, None without a bound."""
+    if bound is None or makespan is None or makespan <= 0:
+        return None
+    gap = max(0.0, (makespan - bound) / makespan)
+    return 0.0 if gap < 1e-12 else gap  # the same number summed in another order
+
+
 def make_plan(graph: Graph, sequences: Sequence[Sequence_], *, instance: str, method: str,
               status: str = "feasible", bound_min: float | None = None,
               solve_seconds: float = 0.0, solver: str | None = None, message: str = "",
@@ -111,12 +119,7 @@ def make_plan(graph: Graph, sequences: Sequence[Sequence_], *, instance: str, me
     makespan = max((u.time_min for u in uavs), default=0.0)
     if status == "optimal" and bound_min is None:
         bound_min = makespan
-    gap = None
-    if bound_min is not None and makespan > 0:
-        gap = max(0.0, (makespan - bound_min) / makespan)
-        if gap < 1e-12:  # the same number summed in another order
-            gap = 0.0
-    return Plan(instance, method, status, makespan, bound_min, gap, solve_seconds, uavs,
+    return Plan(instance, method, status, makespan, bound_min, relative_gap(makespan, bound_min), solve_seconds, uavs,
                 solver, (), message, dict(stats or {}))
 
 
