@@ -19,13 +19,13 @@ from pathlib import Path
 
 import pandas as pd
 
-from cppmodel.config import Config
-from cppmodel.exact import solve_exact
-from cppmodel.geometry import generate_rows
-from cppmodel.graph import build_graph
-from cppmodel.instance import parse_instance
-from cppmodel.io import write_csv
-from cppmodel.milp import solve_milp
+from cppmodel.config import SolverConfig
+from cppmodel.methods.exact import solve_exact
+from cppmodel.area.geometry import generate_rows
+from cppmodel.pipeline import graph_of as build_graph
+from cppmodel.area.reader import parse_instance
+from cppmodel.app.io import write_csv
+from cppmodel.methods.milp import solve_milp
 
 SIZES = [(4, 2, 1), (6, 2, 1), (6, 3, 2), (6, 4, 2), (8, 2, 1), (8, 3, 2), (8, 4, 2), (12, 4, 2)]
 
@@ -53,7 +53,7 @@ def main(argv=None) -> int:
     ap.add_argument("--max-rows", type=int, default=12, help="skip sizes with more rows")
     ap.add_argument("--milp-max-rows", type=int, default=8, help="no MILP above this many rows")
     args = ap.parse_args(argv)
-    cfg = Config().with_solver(time_limit_s=args.time_limit)
+    cfg = SolverConfig(time_limit_s=args.time_limit)
     out = []
     for seed in range(args.seeds):
         for R, M, O in SIZES:

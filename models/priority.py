@@ -13,7 +13,7 @@ eq 11's min(., .):
 
 A region without targets is covered as eqs 3-9 would (its optimal route): T_chain = 0,
 its coverage time in T(G_q), nothing else. The data (times per region, UAV and way) come
-from cppmodel.decomposition; this model chooses the regions, gives each to a UAV and
+from cppmodel.methods.priority; this model chooses the regions, gives each to a UAV and
 picks the join way, min-max over the UAVs with eq 3's launch delays. The min(., .) is
 linearised by the binary choice of o inside w[b, k, o].
 

@@ -28,7 +28,7 @@ settings.register_profile("explore", derandomize=False, max_examples=500)
 settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "ci"))
 from hypothesis import strategies as st
 
-from cppmodel.instance import parse_instance
+from cppmodel.area.reader import parse_instance
 
 TESTS = Path(__file__).resolve().parent
 DATA = TESTS / "data"
@@ -220,7 +220,7 @@ def random_rows(rng: np.random.Generator, n_rows: int):
 def cppmodel_cmd() -> list[str]:
     """The installed ``cppmodel`` script, or the module run by this interpreter."""
     exe = shutil.which("cppmodel")
-    return [exe] if exe else [sys.executable, "-m", "cppmodel.cli"]
+    return [exe] if exe else [sys.executable, "-m", "cppmodel.app.cli"]
 
 
 def cli(*args, cwd=None, timeout=120) -> subprocess.CompletedProcess:
@@ -249,7 +249,7 @@ def appendix_b() -> dict:
 
 def graph_of(inst):
     """The graph of an instance's rows."""
-    from cppmodel.geometry import generate_rows
-    from cppmodel.graph import build_graph
+    from cppmodel.area.geometry import generate_rows
+    from cppmodel.pipeline import graph_of as build_graph
 
     return build_graph(inst, generate_rows(inst).rows)

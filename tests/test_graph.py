@@ -9,7 +9,7 @@ import pytest
 
 from conftest import SPEED_M_PER_MIN, make_instance, rows_instance, graph_of
 from cppmodel.graph import Graph
-from cppmodel.milp import load_model
+from cppmodel.methods.milp import load_model
 
 ROWS = [((100.0, 100.0), (900.0, 100.0)), ((100.0, 250.0), (900.0, 300.0)), ((50.0, 400.0), (950.0, 420.0))]
 

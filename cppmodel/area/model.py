@@ -1,0 +1,142 @@
+"""The instance as data: area, launch point, camera, fleet, targets (metres, minutes).
+
+Immutable value types only; :mod:`cppmodel.area.reader` makes them from an instance
+file and :mod:`cppmodel.area.geometry` turns them into rows. Nothing here imports
+shapely, pyproj or Pyomo.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, replace
+from typing import Any
+
+from cppmodel.errors import InputError
+
+Point = tuple[float, float]
+
+SWEEP_METHODS = ("calipers", "degrees")
+TARGET_RULES = ("paper", "footprint")
+
+
+@dataclass(frozen=True)
+class Sensor:
+    """The camera: footprint width L (eq 1) and the side overlap c of eq 2."""
+
+    footprint_m: float
+    overlap: float
+    altitude_m: float | None = None
+
+
+@dataclass(frozen=True)
+class Fleet:
+    """M UAVs, O operators, setup time t_s, speed(s) and optional endurance."""
+
+    uavs: int
+    operators: int
+    setup_time_min: float
+    speeds_m_per_s: tuple[float, ...]
+    max_flight_time_min: float | None = None
+    battery_swap_min: float | None = None  # ground time between sorties; None: one sortie
+
+    @property
+    def speed_m_per_s(self) -> float:
+        """The first UAV's speed (all UAVs share it unless ``speeds_m_per_s`` is a list)."""
+        return self.speeds_m_per_s[0]
+
+    def with_size(self, uavs: int | None = None, operators: int | None = None) -> "Fleet":
+        """This fleet with another number of UAVs and/or operators."""
+        m = self.uavs if uavs is None else uavs
+        o = self.operators if operators is None else operators
+        if m < 1:
+            raise InputError(f"--uavs must be a positive integer, got {m}.")
+        if o < 1:
+            raise InputError(f"--operators must be a positive integer, got {o}.")
+        speeds = self.speeds_m_per_s
+        if len(speeds) != m:
+            if len(set(speeds)) > 1:
+                raise InputError(
+                    f"the fleet lists {len(speeds)} different speeds; --uavs {m} needs as many."
+                )
+            speeds = (speeds[0],) * m
+        return replace(self, uavs=m, operators=o, speeds_m_per_s=speeds)
+
+
+@dataclass(frozen=True)
+class Target:
+    """An important target O_i: searched first, priority 1 before 2 before 3."""
+
+    name: str
+    position: Point
+    priority: int
+
+
+@dataclass(frozen=True)
+class Row:
+    """A row segment flown whole: ``start`` and ``end`` are its two turning points."""
+
+    start: Point
+    end: Point
+    label: str | None = field(default=None, compare=False)
+
+    @property
+    def length(self) -> float:
+        return math.dist(self.start, self.end)
+
+
+@dataclass(frozen=True)
+class Wind:
+    """A steady wind: its speed and the direction it blows *from* (degrees clockwise from north)."""
+
+    speed_m_per_s: float
+    from_deg: float
+
+    @property
+    def vector(self) -> Point:
+        """The direction the air moves, (east, north) components in m/s."""
+        a = math.radians(self.from_deg)
+        return (-self.speed_m_per_s * math.sin(a), -self.speed_m_per_s * math.cos(a))
+
+
+@dataclass(frozen=True)
+class Instance:
+    """A search area, its launch point, camera, fleet and targets (metres, minutes).
+
+    ``polygon``/``holes`` may be absent when ``rows`` are given by hand. When the file
+    names a ``crs``, all coordinates here are in ``projector.local_crs`` (metres) and
+    ``projector`` converts back.
+    """
+
+    name: str
+    path: str
+    launch: Point
+    fleet: Fleet
+    polygon: tuple[Point, ...] | None = None
+    holes: tuple[tuple[Point, ...], ...] = ()
+    sensor: Sensor | None = None
+    targets: tuple[Target, ...] = ()
+    rows: tuple[Row, ...] | None = None
+    source: str = ""
+    synthetic: bool = False
+    crs: str | None = None
+    projector: Any = field(default=None, compare=False, repr=False)
+    sweep: str = "calipers"
+    extend_rows: bool = False
+    target_rule: str = "paper"
+    wind: "Wind | None" = None
+
+    @property
+    def wind_vector_m_per_s(self) -> Point:
+        """The wind as the vector the air moves along, planning frame (y north), m/s."""
+        return (0.0, 0.0) if self.wind is None else self.wind.vector
+
+    def with_fleet(self, uavs: int | None = None, operators: int | None = None) -> "Instance":
+        """The same instance with another fleet size (the ``--uavs``/``--operators`` flags)."""
+        return replace(self, fleet=self.fleet.with_size(uavs, operators))
+
+    def to_output(self, points: Any) -> list[list[float]]:
+        """Planning coordinates -> the instance's own coordinates (identity without a crs)."""
+        pts = [(float(x), float(y)) for x, y in points]
+        if self.projector is not None:
+            pts = self.projector.from_local(pts)
+        return [[float(x), float(y)] for x, y in pts]

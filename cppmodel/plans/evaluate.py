@@ -1,0 +1,93 @@
+"""``cppmodel evaluate``: time a given plan with eq 3's rule and check it against the rows.
+
+A plan is ``{"uavs": [{"route": [[x, y], ...]}, ...]}``, UAVs in launch order, routes in
+the instance's coordinates. Published tables (the paper's Appendix B) list turning points
+only: a route that does not start (end) at the launch point is taken to fly from (back
+to) it, and the report says so. Times come from the coordinates as given:
+``T_k = t_s ceil(k/O) + (|P0 p1| + sum of legs + |p_last P0|) / v_k``.
+
+The check matches each consecutive pair of turning points to a row within ``tolerance_m``
+(published coordinates are rounded, regenerated rows differ by metres): every row must be
+flown exactly once and whole.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+from cppmodel.plans.checker import leg_minutes, plan_problems, route_rows
+from cppmodel.errors import InputError
+from cppmodel.area.geometry import generate_rows
+from cppmodel.area.model import Instance
+from cppmodel.plans.plan import Plan, UavRoute
+
+
+def read_plan(path: str | Path) -> dict:
+    """Read a plan JSON file, or raise one clear InputError."""
+    p = Path(path)
+    if not p.is_file():
+        raise InputError(f"{path}: no such plan file.")
+    try:
+        data = json.loads(p.read_text(encoding="utf-8"))
+    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
+        raise InputError(f"{path}: not valid JSON ({exc}).") from None
+    uavs = data.get("uavs") if isinstance(data, dict) else None
+    if not isinstance(uavs, list) or not uavs:
+        raise InputError(f"{path}: key 'uavs' must be a non-empty list of {{\"route\": [[x, y], ...]}}.")
+    for i, u in enumerate(uavs):
+        route = u.get("route") if isinstance(u, dict) else None
+        if not isinstance(route, list) or not all(
+                isinstance(q, list) and len(q) == 2 and all(isinstance(c, (int, float)) and not isinstance(c, bool)
+                                                          and math.isfinite(c) for c in q) for q in route):
+            raise InputError(f"{path}: key 'uavs[{i}].route' must be a list of points [x, y] of finite numbers.")
+    return data
+
+
+def evaluate(inst: Instance, data: dict, *, operators: int | None = None, tolerance_m: float = 5.0) -> dict:
+    """Times and checks of a plan's routes on ``inst``.
+
+    Operators: ``operators``, else the plan's own ``"operators"``, else the instance's.
+    The times are eq 3's, from the coordinates as given; the checks are the independent
+    checker's (:func:`cppmodel.plans.checker.plan_problems`), with ``tolerance_m`` for matching
+    turning points to the instance's rows.
+    """
+    if not (math.isfinite(tolerance_m) and tolerance_m > 0):
+        raise InputError(f"--tolerance must be a positive number of metres, got {tolerance_m}.")
+    o = operators if operators is not None else data.get("operators", inst.fleet.operators)
+    if isinstance(o, bool) or not isinstance(o, int) or o < 1:
+        raise InputError(f"operators must be a positive integer, got {o!r}.")
+    inst = inst.with_fleet(operators=o)
+    rows = generate_rows(inst).rows
+    from cppmodel.pipeline import graph_of
+
+    graph = graph_of(inst, rows)
+    launch = inst.launch
+    to_local = inst.projector.to_local if inst.projector is not None else (lambda pts: pts)
+    speeds = inst.fleet.speeds_m_per_s
+    routes, notes = [], []
+    for k, u in enumerate(data["uavs"], start=1):
+        pts = [tuple(map(float, q)) for q in to_local([tuple(q) for q in u["route"]])]
+        if not pts:
+            routes.append(UavRoute(k, (), (), (), 0.0, 0.0, 0.0))
+            continue
+        if math.dist(pts[0], launch) > tolerance_m:
+            pts.insert(0, launch)
+            notes.append(f"UAV {k}'s route is taken to fly out from the launch point")
+        if math.dist(pts[-1], launch) > tolerance_m:
+            pts.append(launch)
+            notes.append(f"UAV {k}'s route is taken to fly back to the launch point")
+        v = speeds[min(k, len(speeds)) - 1] * 60.0
+        flight = sum(leg_minutes(a, b, v, graph.wind) for a, b in zip(pts, pts[1:]))
+        delay = graph.delay(k)
+        seq, _ = route_rows(graph, pts[1:-1], tolerance_m)
+        routes.append(UavRoute(k, tuple(r for r, _ in seq), tuple(rv for _, rv in seq), tuple(pts),
+                               delay, flight, flight + delay))
+    makespan = max(u.time_min for u in routes)
+    plan = Plan(inst.name, "evaluate", "feasible", makespan, None, None, 0.0, tuple(routes))
+    problems = plan_problems(plan, graph, tol_m=tolerance_m)
+    return {"instance": inst.name, "operators": o, "makespan_min": makespan, "valid": not problems,
+            "problems": problems, "notes": notes,
+            "uavs": [{"uav": u.uav, "launch_delay_min": u.launch_delay_min, "flight_min": u.flight_min,
+                      "time_min": u.time_min, "rows": list(u.rows), "reversed": list(u.reversed)} for u in routes]}

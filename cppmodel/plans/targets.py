@@ -1,0 +1,133 @@
+"""Important targets (section 2.3): each target's search row, entry end and detection time.
+
+Two rules choose a target's search row (instance ``options.target_rule`` or config
+``priority.target_rule``):
+
+``paper`` (the default)
+    the paper's rule: the turning point nearest the target, ``n = argmin dis(n_i, O)``,
+    and its row, entered at that turning point.
+``footprint``
+    the row whose footprint strip contains the target (the row nearest to it), entered
+    at the end nearest the target. Flying that row is what actually images the target.
+
+Why ``paper`` is the default: it is the method we reproduce, and its printed plans follow
+it (Hongxiu, 2 operators/3 UAVs: rows b and c flown first from their left ends; our
+decomposition then finds the printed 10.983 min). Why ``footprint`` exists: the paper's
+rule can choose a row that never sees the target. On Hongxiu the command post
+(1500, 600) is nearest to e-left (394 m away), yet row e's strip passes far from it; the
+footprint rule gives row b, whose strip contains it. On Jinghong both rules give row H
+from H-left. Detection times are only meaningful under ``footprint``.
+
+The detection time of a target is when the UAV flying its search row passes the point
+of that row nearest the target: launch delay plus flight up to that point.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from cppmodel.graph import Graph
+from cppmodel.area.model import Instance, Row, Target
+from cppmodel.plans.plan import Plan, TargetReport
+
+
+@dataclass(frozen=True)
+class PriorityRows:
+    """Target rows in priority order, each with its entry orientation and target count.
+
+    ``reversed[i]`` is True when row ``rows[i]`` is entered at its end; ``counts[i]`` is how
+    many targets it holds (at most ``max_per_uav`` targets per UAV; None: no limit).
+    """
+
+    rows: tuple[int, ...]
+    reversed: tuple[bool, ...]
+    counts: tuple[int, ...]
+    max_per_uav: int | None = 3
+
+
+def _seg_dist(p, a, b) -> tuple[float, float]:
+    """Distance from p to segment ab, and the fraction along ab of the nearest point."""
+    p, a, b = map(np.asarray, (p, a, b))
+    ab = b - a
+    s = float(np.clip(np.dot(p - a, ab) / max(np.dot(ab, ab), 1e-12), 0.0, 1.0))
+    return float(np.linalg.norm(p - (a + s * ab))), s
+
+
+def search_row(target: Target, rows: tuple[Row, ...], rule: str) -> tuple[int, bool]:
+    """The target's search row and whether it is entered at its ``end`` (flown reversed)."""
+    if rule == "paper":
+        best = min(((math.dist(target.position, p), r, e) for r, row in enumerate(rows)
+                    for e, p in enumerate((row.start, row.end))))
+        return best[1], bool(best[2])
+    r = min(range(len(rows)), key=lambda i: (_seg_dist(target.position, rows[i].start, rows[i].end)[0], i))
+    row = rows[r]
+    return r, math.dist(target.position, row.end) < math.dist(target.position, row.start)
+
+
+def priority_rows(inst: Instance, rows: tuple[Row, ...], rule: str,
+                  max_per_uav: int | None = 3) -> PriorityRows | None:
+    """The target rows in priority order (a row holding several targets appears once)."""
+    if not inst.targets:
+        return None
+    out_rows, rev, counts = [], [], []
+    for t in sorted(inst.targets, key=lambda t: t.priority):
+        r, e = search_row(t, rows, rule)
+        if r in out_rows:
+            counts[out_rows.index(r)] += 1
+            continue
+        out_rows.append(r)
+        rev.append(e)
+        counts.append(1)
+    return PriorityRows(tuple(out_rows), tuple(rev), tuple(counts), max_per_uav)
+
+
+def target_reports(inst: Instance, rows: tuple[Row, ...], graph: Graph, plan: Plan,
+                   rule: str, footprint_m: float | None = None) -> tuple[TargetReport, ...]:
+    """Each target's search row, entry, UAV and detection time in ``plan`` (any method).
+
+    ``offset_m`` is the target's distance from its search row and ``in_footprint`` whether
+    that is within half the footprint (None without a sensor): under the ``paper`` rule a
+    search row need not see its target, and then the detection time is only nominal.
+    """
+    out = []
+    for t in sorted(inst.targets, key=lambda t: t.priority):
+        r, e = search_row(t, rows, rule)
+        entry = rows[r].end if e else rows[r].start
+        offset, _ = _seg_dist(t.position, rows[r].start, rows[r].end)
+        seen = None if footprint_m is None else offset <= footprint_m / 2 + 1e-9
+        uav, when = None, None
+        for u in plan.uavs:
+            if r not in u.rows:
+                continue
+            uav = u.uav
+            tt = graph.times[u.uav - 1]
+            i = u.rows.index(r)
+            nodes = graph.node_path(list(zip(u.rows, u.reversed))[: i + 1])
+            clock = u.launch_delay_min + sum(tt[p, q] for p, q in zip(nodes[:-1], nodes[1:-1]))
+            a, b = nodes[-2], nodes[-1]
+            _, s = _seg_dist(t.position, graph.points[a], graph.points[b])
+            when = float(clock + s * tt[a, b])
+            break
+        out.append(TargetReport(t.name, t.priority, t.position, r, entry, uav, when, offset, seen))
+    return tuple(out)
+
+
+def targets_first_ok(plan: Plan, prio: PriorityRows | None) -> list[str]:
+    """Problems with the targets-first rule: each UAV's target rows first, in priority order."""
+    if prio is None:
+        return []
+    problems = []
+    order = {r: i for i, r in enumerate(prio.rows)}
+    for u in plan.uavs:
+        mine = [(i, r, v) for i, (r, v) in enumerate(zip(u.rows, u.reversed)) if r in order]
+        if [i for i, _, _ in mine] != list(range(len(mine))):
+            problems.append(f"UAV {u.uav} does not fly its target rows first")
+        if [order[r] for _, r, _ in mine] != sorted(order[r] for _, r, _ in mine):
+            problems.append(f"UAV {u.uav} flies its target rows out of priority order")
+        for _, r, v in mine:
+            if v != prio.reversed[order[r]]:
+                problems.append(f"UAV {u.uav} enters target row {r} from the wrong end")
+    return problems

@@ -1,0 +1,115 @@
+"""`cppmodel reproduce` on a reduced grid: the files, their columns and eq 12."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+
+import pandas as pd
+import pytest
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+@pytest.fixture(scope="module")
+def results(tmp_path_factory) -> Path:
+    """Run reproduce once on a two-island, two-fleet grid with every method family."""
+    tmp = tmp_path_factory.mktemp("rep")
+    inst = ROOT / "instances"
+    grid = tmp / "grid.toml"
+    grid.write_text(f'''
+methods = ["priority", "priority-exact", "coverage", "uniform", "gd", "aco-priority"]
+seeds = [3]
+[[fleets]]
+uavs = 2
+operators = 1
+[[fleets]]
+uavs = 3
+operators = 2
+[[islands]]
+name = "Jinghong"
+instance = "{inst / 'jinghong.toml'}"
+printed_instance = "{inst / 'printed/jinghong_printed.toml'}"
+  [[islands.printed]]
+  experiment = "priority, 2 operators, 3 UAVs"
+  uavs = 3
+  operators = 2
+  method = "priority"
+  printed_min = 13.1539
+  routes = "{inst / 'printed/plans/jinghong_2op_3uav_priority.json'}"
+[[islands]]
+name = "Middle Reef (synthetic)"
+instance = "{inst / 'middle_reef.toml'}"
+''')
+    out = tmp / "out"
+    cfg = tmp / "cfg.toml"
+    cfg.write_text("[aco]\niterations = 30\nants = 8\n")
+    r = subprocess.run([sys.executable, "-m", "cppmodel.app.cli", "reproduce", "--grid", str(grid), "--out", str(out),
+                        "--config", str(cfg)], capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr
+    return out
+
+
+def test_files_written(results):
+    """Every table and the figures exist."""
+    for name in ["rows.csv", "tsz.csv", "ce.csv", "paper_vs_ours.csv", "turning_points.csv", "uav_times.csv", "targets.csv",
+                 "fig12_ce.png", "map_jinghong_priority_2op_3uav.png", "fig11_jinghong.png"]:
+        assert (results / name).is_file() and (results / name).stat().st_size > 0, name
+    assert not list(results.glob(".*.tmp")), "a temporary file was left behind"
+
+
+def test_tsz_columns_and_rows(results):
+    """tsz.csv has the promised columns and one row per island, fleet and method."""
+    t = pd.read_csv(results / "tsz.csv")
+    for c in ["island", "uavs", "operators", "method", "makespan_min", "status", "gap", "solve_seconds", "seed"]:
+        assert c in t.columns
+    assert len(t) == 2 * 2 * 6
+    assert set(t.status) <= {"optimal", "feasible"}
+    assert (t[t.method == "gd"].seed == 3).all()
+    ex = t[t.method == "priority-exact"].set_index(["island", "uavs"]).makespan_min
+    pr = t[t.method == "priority"].set_index(["island", "uavs"]).makespan_min
+    assert (pr >= ex - 1e-9).all(), "the decomposition beat the targets-first optimum"
+
+
+def test_ce_is_eq12(results):
+    """ce.csv follows eq 12 with T_0 from priority, recomputed from tsz.csv."""
+    t = pd.read_csv(results / "tsz.csv")
+    ce = pd.read_csv(results / "ce.csv")
+    for c in ["island", "uavs", "operators", "method", "t0_min", "tx_min", "ce"]:
+        assert c in ce.columns
+    assert "priority" not in set(ce.method)
+    for _, r in ce.iterrows():
+        sel = t[(t.island == r.island) & (t.uavs == r.uavs) & (t.operators == r.operators)]
+        t0 = sel[sel.method == "priority"].makespan_min.iloc[0]
+        tx = sel[sel.method == r.method].makespan_min.iloc[0]
+        assert r.t0_min == pytest.approx(t0) and r.tx_min == pytest.approx(tx)
+        assert r.ce == pytest.approx((tx - t0) / t0)
+
+
+def test_paper_vs_ours(results):
+    """The printed time sits next to the evaluation of its printed routes and ours."""
+    p = pd.read_csv(results / "paper_vs_ours.csv")
+    assert list(p.columns[:5]) == ["island", "experiment", "printed_min", "printed_routes_evaluated_min", "ours_min"]
+    row = p.iloc[0]
+    assert row.printed_routes_evaluated_min == pytest.approx(row.printed_min, abs=1e-3)
+    assert row.ours_min <= row.printed_min + 0.01
+
+
+def test_turning_points_cover_every_row(results):
+    """turning_points.csv lists both ends of every row once per run."""
+    tp = pd.read_csv(results / "turning_points.csv")
+    t = pd.read_csv(results / "tsz.csv")
+    for (isl, u, o, m), g in tp.groupby(["island", "uavs", "operators", "method"]):
+        n_rows = t[(t.island == isl) & (t.uavs == u) & (t.method == m)].rows.iloc[0]
+        assert len(g) == 2 * n_rows
+        assert sorted(g.row.unique()) == list(range(n_rows))
+
+
+def test_bad_grid_exits_2(tmp_path):
+    """A grid with an unknown method is one sentence and exit status 2."""
+    grid = tmp_path / "g.toml"
+    grid.write_text('methods = ["nope"]\n[[islands]]\nname = "x"\ninstance = "x.toml"\n')
+    r = subprocess.run([sys.executable, "-m", "cppmodel.app.cli", "reproduce", "--grid", str(grid), "--out",
+                        str(tmp_path / "o")], capture_output=True, text=True)
+    assert r.returncode == 2 and "Traceback" not in r.stderr and "methods" in r.stderr

@@ -1,0 +1,210 @@
+"""Tests for cppmodel.methods.milp: the as-written eqs 3-9 model solved by HiGHS agrees with the DP."""
+
+from __future__ import annotations
+
+import json
+import math
+import shutil
+import subprocess
+
+import numpy as np
+import pytest
+import pyomo.environ as pyo
+
+from conftest import DATA, cli, cli_json, random_rows, rows_instance, graph_of
+from cppmodel.plans.checker import plan_problems
+from cppmodel.config import Config, SolverConfig
+from cppmodel.errors import InputError, SolverUnavailable
+from cppmodel.methods.exact import solve_exact
+from cppmodel.area.reader import load_instance
+from cppmodel.methods.milp import load_model, solve_milp
+
+CFG = SolverConfig(time_limit_s=30.0)
+
+# (seed, rows, UAVs, operators): 3-4 rows with 2 UAVs, and 3 rows with 3 UAVs
+CASES = [(0, 3, 2, 1), (1, 3, 2, 2), (2, 4, 2, 1), (3, 4, 2, 2), (4, 3, 3, 1), (5, 3, 3, 2)]
+
+
+@pytest.mark.parametrize("seed, n_rows, m, o", CASES)
+def test_milp_agrees_with_exact(seed, n_rows, m, o):
+    """Where HiGHS proves optimality of eqs 3-9 as written, its optimum is the DP's; its plan is valid."""
+    rng = np.random.default_rng(seed)
+    g = graph_of(rows_instance(random_rows(rng, n_rows), uavs=m, operators=o))
+    plan = solve_milp(g, CFG)
+    best = solve_exact(g)
+    assert plan.status == "optimal", plan.message
+    assert plan.makespan_min == pytest.approx(best.makespan_min, abs=1e-6)
+    assert plan.gap is not None and plan.gap <= 1e-6
+    assert plan_problems(plan, g) == []
+
+
+def test_milp_with_warm_start_agrees_with_exact():
+    """A warm start from the exact plan does not change the proven optimum."""
+    g = graph_of(load_instance(DATA / "tiny_rows3.toml"))
+    best = solve_exact(g)
+    plan = solve_milp(g, CFG, start=best.sequences())
+    assert plan.status == "optimal"
+    assert plan.makespan_min == pytest.approx(best.makespan_min, abs=1e-6)
+
+
+def test_milp_endurance_too_short_is_infeasible_with_a_reason():
+    """An endurance no UAV can keep: the MILP says 'infeasible' and why."""
+    g = graph_of(load_instance(DATA / "tiny_endurance.toml"))
+    plan = solve_milp(g, CFG)
+    assert plan.status == "infeasible" and not plan.has_routes
+    assert "max_flight_time_min" in plan.message
+
+
+def test_time_limit_too_short_for_a_proof():
+    """0.05 s on 6 rows and 3 UAVs: 'feasible' with a positive gap, or 'no_solution', never optimal."""
+    g = graph_of(load_instance(DATA / "tiny_rows6_3uav.toml"))
+    plan = solve_milp(g, SolverConfig(time_limit_s=0.05))
+    assert plan.status in ("feasible", "no_solution")
+    if plan.status == "feasible":
+        assert plan.gap is not None and plan.gap > 0
+        assert plan_problems(plan, g) == []
+    else:
+        assert plan.makespan_min is None and plan.message
+    assert plan.bound_min is None or math.isfinite(plan.bound_min)
+
+
+def test_time_limit_via_cli_reports_status_and_gap():
+    """cppmodel solve --method milp --time-limit 0.05: status not optimal, gap given when feasible, strict JSON."""
+    d, proc = cli_json("solve", DATA / "tiny_rows6_3uav.toml", "--method", "milp", "--time-limit", "0.05")
+    assert d["status"] in ("feasible", "no_solution"), d["status"]
+    if d["status"] == "feasible":
+        assert proc.returncode == 0
+        assert d["gap"] is not None and d["gap"] > 0
+    else:
+        assert proc.returncode == 1
+        assert d["makespan_min"] is None and d["message"]
+
+
+def test_solver_unavailable_before_any_model_is_built(monkeypatch):
+    """An unknown solver raises SolverUnavailable before the model file is even loaded."""
+    import cppmodel.methods.milp as milp
+
+    def boom(*a, **k):
+        raise AssertionError("the model was loaded although the solver is unavailable")
+
+    monkeypatch.setattr(milp, "load_model", boom)
+    g = graph_of(load_instance(DATA / "tiny_rows3.toml"))
+    with pytest.raises(SolverUnavailable, match="no_such_solver"):
+        solve_milp(g, SolverConfig(name="no_such_solver"))
+
+
+def test_load_coverage_and_priority_models():
+    """Both model files load as Pyomo AbstractModels with their equations named after the paper."""
+    cov = load_model("coverage")
+    pri = load_model("priority")
+    assert isinstance(cov, pyo.AbstractModel) and isinstance(pri, pyo.AbstractModel)
+    for name in ("eq3_time", "eq4_enter_once", "eq5_flow", "eq6_mtz", "eq7_row_pairing",
+                 "eq8_uavs_launched", "eq9_fleet_size"):
+        assert hasattr(cov, name), name
+    for name in ("eq10_11_time", "decomposition", "one_region_per_uav", "w"):
+        assert hasattr(pri, name), name
+
+
+def test_load_model_from_a_path(tmp_path):
+    """A model given as a .py path loads; a missing file or one without 'model' is an InputError."""
+    from conftest import ROOT
+
+    assert isinstance(load_model(str(ROOT / "models" / "coverage.py")), pyo.AbstractModel)
+    with pytest.raises(InputError, match="no such model file"):
+        load_model(str(tmp_path / "nothing.py"))
+    empty = tmp_path / "empty.py"
+    empty.write_text("x = 1\n")
+    with pytest.raises(InputError, match="no module-level 'model'"):
+        load_model(str(empty))
+    broken = tmp_path / "broken.py"
+    broken.write_text("raise RuntimeError('oops')\n")
+    with pytest.raises(InputError, match="does not load"):
+        load_model(str(broken))
+
+
+def test_edited_model_file_is_what_milp_solves(tmp_path):
+    """--model FILE: a copy of coverage.py with a tighter endurance is solved as edited."""
+    from conftest import ROOT
+
+    src = (ROOT / "models" / "coverage.py").read_text()
+    edited = src.replace('model.T_flight = pyo.Param(within=pyo.Any, default=math.inf,',
+                         'model.T_flight = pyo.Param(within=pyo.Any, default=0.5,')
+    assert edited != src
+    path = tmp_path / "edited.py"
+    path.write_text(edited)
+    g = graph_of(load_instance(DATA / "tiny_rows3.toml"))
+    assert solve_milp(g, CFG, model=str(path)).status == "infeasible"
+    assert solve_milp(g, CFG, model=str(ROOT / "models" / "coverage.py")).status == "optimal"
+
+
+@pytest.mark.skipif(shutil.which("pyomo") is None, reason="the pyomo command is not installed")
+def test_pyomo_solve_on_a_dat_file_from_cppmodel_dat(tmp_path):
+    """`pyomo solve models/coverage.py DATA.dat --solver=highs` proves the DP's optimum on a .dat from `cppmodel dat`."""
+    from conftest import ROOT
+
+    inst_path = DATA / "tiny_rows3.toml"
+    dat = tmp_path / "tiny.dat"
+    proc = cli("dat", inst_path, "-o", dat)
+    assert proc.returncode == 0, proc.stderr
+    assert dat.read_text().startswith("# cppmodel")
+    res = subprocess.run(["pyomo", "solve", str(ROOT / "models" / "coverage.py"), str(dat), "--solver=highs",
+                          "--json", "--save-results=results.json"],
+                         capture_output=True, text=True, cwd=tmp_path, timeout=120)
+    assert res.returncode == 0, res.stdout + res.stderr
+    assert "ERROR" not in res.stdout + res.stderr
+    results = json.loads((tmp_path / "results.json").read_text())
+    assert results["Solver"][0]["Termination condition"] == "optimal"
+    best = solve_exact(graph_of(load_instance(inst_path))).makespan_min
+    assert results["Problem"][0]["Upper bound"] == pytest.approx(best, abs=1e-6)
+    assert results["Problem"][0]["Lower bound"] == pytest.approx(best, abs=1e-6)
+
+
+def test_priority_model_instantiates_with_decomposition_data():
+    """models/priority.py takes the decomposition's data dict and its solution is a valid plan."""
+    from cppmodel.methods.priority import solve_priority
+    from cppmodel.plans.targets import PriorityRows
+    from cppmodel.plans.targets import targets_first_ok
+
+    g = graph_of(load_instance(DATA / "tiny_rows3.toml"))
+    prio = PriorityRows((2,), (True,), (1,), 3)
+    plan = solve_priority(g, prio, CFG)
+    assert plan.stats["model_status"] == "optimal"
+    assert plan_problems(plan, g) == [] and targets_first_ok(plan, prio) == []
+    # the model's objective is eqs 10-11's T_sz, which the recomputed makespan equals
+    assert plan.stats["model_objective"] == pytest.approx(plan.makespan_min, abs=1e-6)
+
+
+@pytest.mark.skipif(shutil.which("pyomo") is None, reason="the pyomo command is not installed")
+def test_pyomo_solve_priority_model_on_cppmodel_dat(tmp_path):
+    """`pyomo solve models/priority.py` on `cppmodel dat --model priority` finds the decomposition's T_sz."""
+    from conftest import ROOT
+
+    from cppmodel.config import Config
+    from cppmodel.pipeline import run
+
+    inst_path = ROOT / "instances" / "hongxiu.toml"
+    dat = tmp_path / "hx_priority.dat"
+    proc = cli("dat", inst_path, "--model", "priority", "-o", dat)
+    assert proc.returncode == 0, proc.stderr
+    res = subprocess.run(["pyomo", "solve", str(ROOT / "models" / "priority.py"), str(dat), "--solver=highs",
+                          "--json", "--save-results=results.json"],
+                         capture_output=True, text=True, cwd=tmp_path, timeout=120)
+    assert res.returncode == 0, res.stdout + res.stderr
+    results = json.loads((tmp_path / "results.json").read_text())
+    assert results["Solver"][0]["Termination condition"] == "optimal"
+    plan = run(load_instance(inst_path), "priority", Config()).plan
+    assert results["Problem"][0]["Upper bound"] == pytest.approx(plan.makespan_min, abs=1e-6)
+
+
+def test_warm_start_gives_the_exact_incumbent_at_once():
+    """With milp.warm_start HiGHS starts from the DP's plan: stopped at 1 s it is feasible, optimal value, gap > 0."""
+    from cppmodel.config import Config, SolverConfig
+    from cppmodel.pipeline import run
+
+    inst = load_instance(DATA / "tiny_rows6_3uav.toml")
+    cfg = Config(solver=SolverConfig(time_limit_s=1.0), sections={"milp": {"warm_start": True}})
+    plan = run(inst, "milp", cfg).plan
+    # proving this one takes HiGHS well over 10 s here: at 1 s it must stop feasible, with a gap
+    assert plan.status == "feasible" and plan.gap is not None and plan.gap > 0
+    assert plan.bound_min < plan.makespan_min
+    assert plan.makespan_min == pytest.approx(solve_exact(graph_of(inst)).makespan_min, abs=1e-6)

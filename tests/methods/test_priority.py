@@ -1,0 +1,211 @@
+"""Tests for targets first (section 2.3): search rows, the targets-first check, the islands' plans."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from conftest import INSTANCES, PRINTED, SPEED_M_PER_MIN, eq3_delay, make_instance, rows_instance
+from cppmodel.plans.checker import plan_problems
+from cppmodel.config import Config
+from cppmodel.errors import InputError
+from cppmodel.plans.targets import PriorityRows
+from cppmodel.area.geometry import generate_rows
+from cppmodel.pipeline import graph_of as build_graph
+from cppmodel.area.reader import load_instance
+from cppmodel.pipeline import run
+from cppmodel.plans.plan import make_plan
+from cppmodel.plans.targets import priority_rows, search_row, target_reports, targets_first_ok
+
+ISLANDS = [INSTANCES / "jinghong.toml", INSTANCES / "hongxiu.toml",
+           PRINTED / "jinghong_printed.toml", PRINTED / "hongxiu_printed.toml"]
+FLEETS = [(2, 1), (3, 2)]
+
+
+@pytest.fixture(scope="module")
+def island_runs():
+    """priority, priority-exact and exact on every island and fleet (solved once per module)."""
+    out = {}
+    for path in ISLANDS:
+        inst = load_instance(path)
+        for m, o in FLEETS:
+            for method in ("priority", "priority-exact", "exact"):
+                out[path.stem, m, o, method] = run(inst.with_fleet(m, o), method, Config())
+    return out
+
+
+# ---------------------------------------------------------------- search rows
+
+def test_jinghong_target_is_searched_on_row_h_from_its_left_end():
+    """Jinghong's launcher: both rules give row H (the last row) entered at H-left."""
+    inst = load_instance(INSTANCES / "jinghong.toml")
+    rows = generate_rows(inst).rows
+    for rule in ("paper", "footprint"):
+        assert search_row(inst.targets[0], rows, rule) == (7, False)
+
+
+def test_hongxiu_command_post_rules_differ():
+    """Hongxiu's command post: the paper's nearest-turning-point rule picks row e, the footprint rule row b."""
+    inst = load_instance(INSTANCES / "hongxiu.toml")
+    rows = generate_rows(inst).rows
+    post = next(t for t in inst.targets if t.name == "Command post")
+    r_paper, _ = search_row(post, rows, "paper")
+    r_fp, _ = search_row(post, rows, "footprint")
+    assert (r_paper, r_fp) == (4, 1)
+    # the paper's rule: the turning point nearest the target is on its row
+    nearest = min(((math.dist(post.position, p), r) for r, row in enumerate(rows) for p in (row.start, row.end)))
+    assert nearest[1] == r_paper
+
+
+def test_paper_rule_enters_at_the_nearest_turning_point():
+    """The paper's rule flies the search row from the turning point nearest the target."""
+    rows = rows_instance([((0, 0), (1000, 0)), ((0, 200), (1000, 200))]).rows
+    t = make_instance(targets=[{"name": "t", "position": [900.0, 180.0], "priority": 1}]).targets[0]
+    assert search_row(t, rows, "paper") == (1, True)
+    assert search_row(t, rows, "footprint") == (1, True)
+
+
+def test_priority_rows_merge_targets_on_one_row():
+    """Two targets on one row give that row once, with a count of two, in priority order."""
+    targets = [{"name": "a", "position": [200.0, 170.0], "priority": 2},
+               {"name": "b", "position": [1000.0, 180.0], "priority": 1},
+               {"name": "c", "position": [600.0, 640.0], "priority": 3}]
+    inst = make_instance(targets=targets)
+    rows = generate_rows(inst).rows
+    prio = priority_rows(inst, rows, "footprint", 3)
+    low = next(i for i, r in enumerate(rows) if abs(r.start[1] - 175.0) < 1e-6)
+    high = next(i for i, r in enumerate(rows) if abs(r.start[1] - 625.0) < 1e-6)
+    assert prio.rows == (low, high) and prio.counts == (2, 1)
+    assert prio.reversed[0] is True  # b, priority 1, lies nearer the end (x = 1100) of its row
+    assert priority_rows(make_instance(), rows, "paper") is None
+
+
+# ---------------------------------------------------------------- the targets-first check
+
+def _graph():
+    inst = rows_instance([((0, 100 * i), (1000, 100 * i)) for i in range(1, 5)], uavs=2)
+    return build_graph(inst, inst.rows)
+
+
+@pytest.mark.parametrize("seqs, problem", [
+    ([[(1, False), (0, False)], [(2, False), (3, False)]], "does not fly its target rows first"),
+    ([[(2, False), (0, False), (1, False), (3, False)]], "out of priority order"),
+    ([[(0, True), (2, False)], [(1, False), (3, False)]], "from the wrong end"),
+])
+def test_targets_first_check_finds_each_violation(seqs, problem):
+    """A target row flown late, out of priority order, or from the wrong end is reported."""
+    g = _graph()
+    prio = PriorityRows((0, 2), (False, False), (1, 1), 3)
+    plan = make_plan(g, seqs, instance="t", method="t")
+    assert any(problem in p for p in targets_first_ok(plan, prio))
+
+
+def test_targets_first_check_accepts_a_good_plan():
+    """Target rows first, in priority order, from their entry ends: no problem."""
+    g = _graph()
+    prio = PriorityRows((0, 2), (False, True), (1, 1), 3)
+    plan = make_plan(g, [[(0, False), (2, True), (1, False)], [(3, False)]], instance="t", method="t")
+    assert targets_first_ok(plan, prio) == []
+
+
+# ---------------------------------------------------------------- the islands
+
+@pytest.mark.parametrize("path", ISLANDS, ids=lambda p: p.stem)
+@pytest.mark.parametrize("m, o", FLEETS)
+@pytest.mark.parametrize("method", ["priority", "priority-exact"])
+def test_island_plans_fly_targets_first(island_runs, path, m, o, method):
+    """On both islands and both fleets every targets-first plan is valid and flies target rows first."""
+    r = island_runs[path.stem, m, o, method]
+    prio = priority_rows(r.inst, r.sweep.rows, r.rule, 3)
+    assert r.plan.has_routes
+    assert plan_problems(r.plan, r.graph) == []
+    assert targets_first_ok(r.plan, prio) == []
+    # independent of targets_first_ok: each UAV's first rows are its target rows, by priority
+    order = {row: i for i, row in enumerate(prio.rows)}
+    for u in r.plan.uavs:
+        mine = [row for row in u.rows if row in order]
+        assert list(u.rows[:len(mine)]) == sorted(mine, key=order.get)
+
+
+@pytest.mark.parametrize("path", ISLANDS, ids=lambda p: p.stem)
+@pytest.mark.parametrize("m, o", FLEETS)
+def test_priority_is_bounded_by_priority_exact_and_exact(island_runs, path, m, o):
+    """exact <= priority-exact <= priority on every island and fleet (optimum, constrained optimum, heuristic)."""
+    exact = island_runs[path.stem, m, o, "exact"].plan
+    pex = island_runs[path.stem, m, o, "priority-exact"].plan
+    pri = island_runs[path.stem, m, o, "priority"].plan
+    assert exact.status == pex.status == "optimal"
+    assert exact.makespan_min <= pex.makespan_min + 1e-9 <= pri.makespan_min + 2e-9
+
+
+@pytest.mark.parametrize("m, o, printed", [(2, 1, 15.2419), (3, 2, 13.1539)])
+def test_jinghong_priority_reaches_the_printed_times(island_runs, m, o, printed):
+    """Jinghong 'priority': within 0.01 min of the printed time, the owner flying row H first from H-left."""
+    r = island_runs["jinghong", m, o, "priority"]
+    assert r.plan.makespan_min <= printed + 0.01
+    owner = [u for u in r.plan.uavs if 7 in u.rows]
+    assert len(owner) == 1
+    assert (owner[0].rows[0], owner[0].reversed[0]) == (7, False)
+    report = r.plan.targets[0]
+    assert (report.row, report.uav) == (7, owner[0].uav)
+
+
+@pytest.mark.parametrize("m, o, printed", [(2, 1, 15.2419), (3, 2, 13.1539)])
+def test_jinghong_printed_rows_priority(island_runs, m, o, printed):
+    """On Appendix B's own rows 'priority' reproduces the printed Jinghong times (to the 4 printed decimals)."""
+    r = island_runs["jinghong_printed", m, o, "priority"]
+    assert r.plan.makespan_min == pytest.approx(printed, abs=1e-4)
+
+
+def test_hongxiu_priority_exact_reaches_the_printed_3_uav_time(island_runs):
+    """Hongxiu, 3 UAVs / 2 operators: the targets-first optimum is no slower than the printed 10.9830."""
+    assert island_runs["hongxiu", 3, 2, "priority-exact"].plan.makespan_min <= 10.9830 + 1e-4
+
+
+def test_detection_times_recomputed_from_the_route():
+    """A target's detection time is delay + flight along the route to its projection on the search row."""
+    inst = load_instance(INSTANCES / "hongxiu.toml").with_fleet(3, 2)
+    r = run(inst, "priority-exact", Config())
+    assert len(r.plan.targets) == 3
+    for t in r.plan.targets:
+        u = r.plan.uavs[t.uav - 1]
+        pts = list(u.route)
+        i = next(i for i in range(1, len(pts) - 1, 2)
+                 if {tuple(pts[i]), tuple(pts[i + 1])} == {r.sweep.rows[t.row].start, r.sweep.rows[t.row].end})
+        a, b = np.asarray(pts[i]), np.asarray(pts[i + 1])
+        s = float(np.clip(np.dot(np.asarray(t.position) - a, b - a) / np.dot(b - a, b - a), 0, 1))
+        dist = sum(math.dist(p, q) for p, q in zip(pts[:i], pts[1:i + 1])) + s * math.dist(a, b)
+        expect = eq3_delay(u.uav, 2) + dist / SPEED_M_PER_MIN
+        assert t.detection_time_min == pytest.approx(expect, abs=1e-9)
+        assert tuple(pts[i]) == t.entry
+
+
+def test_target_reports_for_a_plan_without_priority():
+    """Any method's plan reports each target's row and UAV (detection times too)."""
+    inst = load_instance(INSTANCES / "hongxiu.toml")
+    r = run(inst, "exact", Config())
+    rows = r.sweep.rows
+    reps = target_reports(inst, rows, r.graph, r.plan, r.rule)
+    assert [t.priority for t in reps] == [1, 2, 3]
+    for t in reps:
+        assert t.row in r.plan.uavs[t.uav - 1].rows and t.detection_time_min > 0
+
+
+def test_priority_methods_need_targets():
+    """--method priority on an instance without targets is an InputError, not a crash."""
+    inst = make_instance()
+    for method in ("priority", "priority-exact"):
+        with pytest.raises(InputError, match="targets"):
+            run(inst, method, Config())
+
+
+def test_too_many_targets_for_the_fleet_is_infeasible():
+    """Four targets on four rows, one UAV allowed three: both targets-first methods say infeasible, and why."""
+    targets = [{"name": f"t{i}", "position": [600.0, 175.0 + 150.0 * i], "priority": i + 1} for i in range(4)]
+    inst = make_instance(targets=targets).with_fleet(1, 1)
+    for method in ("priority", "priority-exact"):
+        plan = run(inst, method, Config()).plan
+        assert plan.status == "infeasible", method
+        assert "targets" in plan.message

@@ -1,0 +1,50 @@
+"""Solver swapping through the config: any solver Pyomo knows runs the same model file.
+
+Runs for each of glpk and cbc that is installed (``.ci/run`` installs both from Debian's
+packages when it can); each must agree with the exact DP on a tiny instance, and a time
+limit too short for a proof must give ``feasible`` (or ``no_solution``), never ``optimal``.
+"""
+
+from __future__ import annotations
+
+import shutil
+
+import pytest
+from conftest import DATA, graph_of
+
+from cppmodel.config import Config, SolverConfig
+from cppmodel.methods.exact import solve_exact
+from cppmodel.area.reader import load_instance
+from cppmodel.methods.milp import solve_milp
+from cppmodel.pipeline import run
+
+SOLVERS = [pytest.param(name, marks=pytest.mark.skipif(shutil.which(exe) is None, reason=f"{exe} not installed"))
+           for name, exe in (("glpk", "glpsol"), ("cbc", "cbc"))]
+
+
+@pytest.mark.parametrize("name", SOLVERS)
+def test_swapped_solver_agrees_with_exact(name):
+    """The configured solver proves the same optimum of eqs 3-9 as the DP on three rows."""
+    g = graph_of(load_instance(DATA / "tiny_rows3.toml"))
+    plan = solve_milp(g, SolverConfig(name=name, time_limit_s=60))
+    assert plan.status == "optimal" and plan.solver == name
+    assert plan.makespan_min == pytest.approx(solve_exact(g).makespan_min, abs=1e-6)
+
+
+@pytest.mark.parametrize("name", SOLVERS)
+def test_swapped_solver_time_limit_is_not_optimal(name):
+    """One second on six rows and three UAVs is too short for a proof: feasible or no_solution."""
+    g = graph_of(load_instance(DATA / "tiny_rows6_3uav.toml"))
+    plan = solve_milp(g, SolverConfig(name=name, time_limit_s=1))
+    assert plan.status in ("feasible", "no_solution")
+    if plan.status == "feasible":
+        assert plan.makespan_min >= solve_exact(g).makespan_min - 1e-6
+
+
+@pytest.mark.parametrize("name", SOLVERS)
+def test_swapped_solver_runs_the_decomposition(name):
+    """models/priority.py solved by the swapped solver gives the same T_sz as with HiGHS."""
+    inst = load_instance(DATA.parents[1] / "instances" / "hongxiu.toml")
+    ours = run(inst, "priority", Config(solver=SolverConfig(name=name))).plan
+    assert ours.solver == name
+    assert ours.makespan_min == pytest.approx(run(inst, "priority", Config()).plan.makespan_min, abs=1e-6)
