@@ -52,11 +52,11 @@ def target_rule(inst: Instance, cfg: Config) -> str:
 
 def run(inst: Instance, method: str, cfg: Config | None = None, *, seed: int = 0,
         model: str | None = None, sweep: Sweep | None = None, budget: Budget | None = None,
-        time_limit_s: float | None = None, progress=None) -> Run:
+        time_limit_s: float | None = None, iterations: int | None = None, progress=None) -> Run:
     """Solve ``inst`` with ``method`` and return the checked plan with its context.
 
-    ``model`` (``--model``) and ``time_limit_s`` (``--time-limit``) override the config;
-    ``budget``, when given, replaces the one made from them.
+    ``model``, ``time_limit_s`` and ``iterations`` override the config; ``budget``, when
+    given, replaces the one made from them. ``progress`` receives lines of progress.
     """
     cfg = cfg or Config()
     m = registry.get(method)
@@ -67,7 +67,7 @@ def run(inst: Instance, method: str, cfg: Config | None = None, *, seed: int = 0
     if m.needs_targets and prio is None:
         raise InputError(f"{inst.path}: --method {method} needs [[targets]] in the instance; use --method exact.")
     params = registry.params_for(m, cfg, model=model)
-    budget = budget or registry.budget_for(m, params, cfg, time_limit_s)
+    budget = budget or registry.budget_for(m, params, cfg, time_limit_s, iterations)
     problem = Problem(inst.name, graph, prio if m.targets != "ignore" else None, cfg.solver, progress)
     plan = m.solve(problem, params, budget, seed).with_(method=method)
     if plan.has_routes and plan.bound_min is None:

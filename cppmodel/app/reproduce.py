@@ -27,7 +27,7 @@ import pandas as pd
 from cppmodel.app.grid import default_grid, load_grid
 from cppmodel.app.io import write_csv, write_figure, write_text
 from cppmodel.area.reader import load_instance
-from cppmodel.methods.registry import get
+from cppmodel.methods.registry import NAMES, get
 from cppmodel.pipeline import load_config, run
 
 def reproduce(out: str = "results", config: str | None = None, seed: int | None = None,
@@ -37,7 +37,39 @@ def reproduce(out: str = "results", config: str | None = None, seed: int | None 
     g = load_grid(grid or default_grid())
     seeds = [seed] if seed is not None else g["seeds"]
     out = Path(out)
-    tsz, ce_rows, tps, uav_rows, tgt_rows = [], [], [], [], []
+    t_start = time.perf_counter()
+    jobs = _jobs(g, seeds)
+    results, records = {}, {"tsz": [], "uav": [], "targets": [], "tps": []}
+    for n, (isl, inst0, u, o, m, s) in enumerate(jobs, start=1):
+        r = run(inst0.with_fleet(u, o), m, cfg, seed=s or 0)
+        results[isl["name"], u, o, m, s] = r
+        _record(records, isl, r, u, o, m, s)
+        if not quiet:
+            p = r.plan
+            mk = "-" if p.makespan_min is None else f"{p.makespan_min:.4f}"
+            print(f"[{n}/{len(jobs)}] {isl['name']}, {u} UAVs/{o} op: {m:<15} {p.status:<9} {mk:>9} min "
+                  f"({p.solve_seconds:.2f} s)", file=sys.stderr)
+    tsz_df = pd.DataFrame(records["tsz"])
+    ce_df = _ce_table(g["baseline"], results)
+    pvo = _paper_vs_ours(g, results, cfg)
+    uav_df, tgt_df = pd.DataFrame(records["uav"]), pd.DataFrame(records["targets"])
+    tps = records["tps"]
+    write_csv(out / "rows.csv", _rows_table(g))
+    write_csv(out / "tsz.csv", tsz_df)
+    write_csv(out / "ce.csv", ce_df)
+    write_csv(out / "paper_vs_ours.csv", pvo)
+    write_csv(out / "turning_points.csv", pd.concat(tps, ignore_index=True) if tps else pd.DataFrame())
+    write_csv(out / "uav_times.csv", uav_df)
+    write_csv(out / "targets.csv", tgt_df)
+    _figures(out, g, results, uav_df, ce_df)
+    write_text(out / "summary.md", _markdown(g, tsz_df, ce_df, pvo, tgt_df))
+    if not quiet:
+        _print_summary(tsz_df, ce_df, pvo, time.perf_counter() - t_start, out)
+    return 0
+
+
+def _jobs(g: dict, seeds: list[int]) -> list[tuple]:
+    """(island, instance, uavs, operators, method, seed) of every run of the grid."""
     jobs = []
     for isl in g["islands"]:
         inst0 = load_instance(isl["instance"])
@@ -47,60 +79,41 @@ def reproduce(out: str = "results", config: str | None = None, seed: int | None 
                     continue
                 for s in (seeds if get(m).stochastic else [None]):
                     jobs.append((isl, inst0, u, o, m, s))
-    t_start = time.perf_counter()
-    rows_df = _rows_table(g)
-    results = {}
-    for n, (isl, inst0, u, o, m, s) in enumerate(jobs, start=1):
-        inst = inst0.with_fleet(u, o)
-        r = run(inst, m, cfg, seed=s or 0)
-        p = r.plan
-        results[isl["name"], u, o, m, s] = r
-        key = {"island": isl["name"], "uavs": u, "operators": o, "method": m}
-        tsz.append({**key, "makespan_min": p.makespan_min, "status": p.status, "gap": p.gap,
-                    "solve_seconds": round(p.solve_seconds, 4), "seed": s, "bound_min": p.bound_min,
-                    "rows": r.graph.n_rows, "synthetic": inst.synthetic, "instance": isl["instance_key"]})
-        for uv in p.uavs:
-            uav_rows.append({**key, "seed": s, "uav": uv.uav, "launch_delay_min": uv.launch_delay_min,
-                             "flight_min": uv.flight_min, "time_min": uv.time_min, "rows": " ".join(map(str, uv.rows))})
-        for t in p.targets:
-            tgt_rows.append({**key, "seed": s, "target": t.name, "priority": t.priority, "row": t.row,
-                             "uav": t.uav, "detection_time_min": t.detection_time_min,
-                             "offset_m": t.offset_m, "in_footprint": t.in_footprint})
-        if p.has_routes:
-            from cppmodel.app.report import turning_points
+    return jobs
 
-            tps.append(turning_points(r, island=isl["name"], uavs=u, operators=o, method=m, seed=s))
-        if not quiet:
-            mk = "-" if p.makespan_min is None else f"{p.makespan_min:.4f}"
-            print(f"[{n}/{len(jobs)}] {isl['name']}, {u} UAVs/{o} op: {m:<15} {p.status:<9} {mk:>9} min "
-                  f"({p.solve_seconds:.2f} s)", file=sys.stderr)
-    tsz_df = pd.DataFrame(tsz)
-    # eq 12
-    base = g["baseline"]
+
+def _record(records: dict, isl: dict, r, u: int, o: int, m: str, s) -> None:
+    """One run's rows of tsz.csv, uav_times.csv, targets.csv and turning_points.csv."""
+    from cppmodel.app.report import turning_points
+
+    p = r.plan
+    key = {"island": isl["name"], "uavs": u, "operators": o, "method": m}
+    records["tsz"].append({**key, "makespan_min": p.makespan_min, "status": p.status, "gap": p.gap,
+                           "solve_seconds": round(p.solve_seconds, 4), "seed": s, "bound_min": p.bound_min,
+                           "rows": r.graph.n_rows, "synthetic": r.inst.synthetic, "instance": isl["instance_key"]})
+    for uv in p.uavs:
+        records["uav"].append({**key, "seed": s, "uav": uv.uav, "launch_delay_min": uv.launch_delay_min,
+                               "flight_min": uv.flight_min, "time_min": uv.time_min,
+                               "rows": " ".join(map(str, uv.rows))})
+    for t in p.targets:
+        records["targets"].append({**key, "seed": s, "target": t.name, "priority": t.priority, "row": t.row,
+                                   "uav": t.uav, "detection_time_min": t.detection_time_min,
+                                   "offset_m": t.offset_m, "in_footprint": t.in_footprint})
+    if p.has_routes:
+        records["tps"].append(turning_points(r, island=isl["name"], uavs=u, operators=o, method=m, seed=s))
+
+
+def _ce_table(base: str, results: dict) -> pd.DataFrame:
+    """Eq 12, ``CE = (T_x - T_0) / T_0``, against the baseline's run of the same island and fleet."""
+    rows = []
     for (name, u, o, m, s), r in results.items():
-        if m == base:
-            continue
         b = results.get((name, u, o, base, None))
-        if b is None or not b.plan.has_routes or not r.plan.has_routes:
+        if m == base or b is None or not b.plan.has_routes or not r.plan.has_routes:
             continue
         t0, tx = b.plan.makespan_min, r.plan.makespan_min
-        ce_rows.append({"island": name, "uavs": u, "operators": o, "method": m, "t0_min": t0, "tx_min": tx,
-                        "ce": (tx - t0) / t0, "seed": s})
-    ce_df = pd.DataFrame(ce_rows, columns=["island", "uavs", "operators", "method", "t0_min", "tx_min", "ce", "seed"])
-    pvo = _paper_vs_ours(g, results, cfg)
-    write_csv(out / "rows.csv", rows_df)
-    write_csv(out / "tsz.csv", tsz_df)
-    write_csv(out / "ce.csv", ce_df)
-    write_csv(out / "paper_vs_ours.csv", pvo)
-    write_csv(out / "turning_points.csv", pd.concat(tps, ignore_index=True) if tps else pd.DataFrame())
-    uav_df = pd.DataFrame(uav_rows)
-    write_csv(out / "uav_times.csv", uav_df)
-    write_csv(out / "targets.csv", pd.DataFrame(tgt_rows))
-    _figures(out, g, results, uav_df, ce_df)
-    write_text(out / "summary.md", _markdown(g, tsz_df, ce_df, pvo, pd.DataFrame(tgt_rows)))
-    if not quiet:
-        _print_summary(tsz_df, ce_df, pvo, time.perf_counter() - t_start, out)
-    return 0
+        rows.append({"island": name, "uavs": u, "operators": o, "method": m, "t0_min": t0, "tx_min": tx,
+                     "ce": (tx - t0) / t0, "seed": s})
+    return pd.DataFrame(rows, columns=["island", "uavs", "operators", "method", "t0_min", "tx_min", "ce", "seed"])
 
 
 def _rows_table(g) -> pd.DataFrame:
@@ -175,7 +188,7 @@ def _figures(out: Path, g, results, uav_df: pd.DataFrame, ce_df: pd.DataFrame) -
                 write_figure(out / f"fig11_{_slug(isl['name'])}.png", fig)
                 plt.close(fig)
     if not ce_df.empty:
-        fig = plot_ce(ce_df, methods=("aco", "gd", "aco-priority", "gd-priority"))
+        fig = plot_ce(ce_df, methods=tuple(m for m in NAMES if get(m).stochastic))
         write_figure(out / "fig12_ce.png", fig)
         plt.close(fig)
 
@@ -192,7 +205,7 @@ def _markdown(g, tsz: pd.DataFrame, ce: pd.DataFrame, pvo: pd.DataFrame, tgt: pd
     """The README's tables: per island and paper fleet, the methods, the printed time, detection times."""
     med = tsz.groupby(["island", "uavs", "operators", "method"])["makespan_min"].median()
     printed = {(r.island, r.uavs, r.operators, r.method): r.printed_min for r in pvo.itertuples()}
-    methods = ["priority", "priority-exact", "coverage", "uniform", "aco", "gd", "aco-priority", "gd-priority"]
+    methods = [m for m in NAMES if m in set(tsz.method)]
     rows = []
     for isl in g["islands"]:
         for u, o in g["paper_fleets"]:

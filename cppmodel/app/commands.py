@@ -1,0 +1,178 @@
+"""What each ``cppmodel`` subcommand does: parse nothing, call the library, print, write whole files.
+
+:mod:`cppmodel.app.cli` builds the parser and maps each subcommand to one ``cmd_*``
+function here; each returns the exit status (0 a plan or a file, 1 no plan, 2 bad input).
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+
+from cppmodel.errors import InputError
+
+
+def _load(args):
+    from cppmodel.area.reader import load_instance
+
+    inst = load_instance(args.instance)
+    if getattr(args, "uavs", None) is not None or getattr(args, "operators", None) is not None:
+        inst = inst.with_fleet(getattr(args, "uavs", None), getattr(args, "operators", None))
+    return inst
+
+
+def _print_json(obj) -> None:
+    sys.stdout.write(json.dumps(obj, indent=2) + "\n")
+
+
+def cmd_rows(args) -> int:
+    from cppmodel.area.geometry import area_polygon, covered_fraction, generate_rows
+
+    inst = _load(args)
+    s = generate_rows(inst)
+    rows = [{"start": a, "end": b, **({"label": r.label} if r.label else {})}
+            for r, (a, b) in ((r, inst.to_output([r.start, r.end])) for r in s.rows)]
+    if args.json:
+        _print_json({**s.to_dict(), "rows": rows})
+        return 0
+    print(f"{inst.name}  ({inst.path})")
+    print(f"sweep angle {s.sweep_angle_deg:.4f} deg   h_min {s.h_min_m:.3f} m   N_l {s.n_rows}   "
+          f"d_l {s.spacing_m:.3f} m   footprint {'-' if s.footprint_m is None else f'{s.footprint_m:.3f}'} m"
+          + (f"   {len(s.rows)} segments" if len(s.rows) != s.n_rows else ""))
+    if inst.polygon is not None and s.footprint_m:
+        print(f"covered fraction of the area: {covered_fraction(area_polygon(inst), s.rows, s.footprint_m):.4f}")
+    nd = 7 if inst.crs is not None else 2  # lon/lat needs decimals
+    w = nd + 6
+    print(f"{'row':>4} {'start x':>{w}} {'start y':>{w}} {'end x':>{w}} {'end y':>{w}} {'length m':>9}  label")
+    for i, (r, row) in enumerate(zip(rows, s.rows)):
+        print(f"{i:>4} {r['start'][0]:>{w}.{nd}f} {r['start'][1]:>{w}.{nd}f} {r['end'][0]:>{w}.{nd}f} "
+              f"{r['end'][1]:>{w}.{nd}f} {row.length:>9.2f}  {row.label or ''}")
+    return 0
+
+
+def cmd_solve(args) -> int:
+    from cppmodel.app.io import write_csv, write_json
+    from cppmodel.app.report import plan_dict, summary, turning_points
+    from cppmodel.budget import Budget
+    from cppmodel.methods import registry
+    from cppmodel.pipeline import load_config, run
+
+    cfg = load_config(args.config).with_solver_name(args.solver)
+    origin = _origin(args.origin)  # flags first: fail before solving
+    Budget(args.time_limit, args.iterations)  # bad --time-limit/--iterations fail here, before any work
+    if registry.get(args.method).uses_solver or args.solver or args.config:
+        from cppmodel.solvers import check_solver
+
+        check_solver(cfg.solver, flag="--solver" if args.solver else "solver.name")  # before any model
+    inst = _load(args)
+    progress = None if args.quiet else (lambda line: print(f"cppmodel: {line}", file=sys.stderr, flush=True))
+    result = run(inst, args.method, cfg, seed=args.seed, model=args.model, time_limit_s=args.time_limit,
+                 iterations=args.iterations, progress=progress)
+    d = plan_dict(result)
+    stem = f"{Path(inst.path).stem}_{args.method}"
+    if args.out:
+        out = Path(args.out)
+        write_json(out / f"{stem}.json", d)
+        write_csv(out / f"{stem}_turning_points.csv", turning_points(result))
+    if args.export and result.plan.has_routes:
+        from cppmodel.app.export import export_plan
+
+        export_plan(d, args.export, args.out or ".", origin=origin, plan_name=stem)
+    if args.json:
+        _print_json(d)
+    else:
+        print(summary(result))
+    return 0 if result.plan.has_routes else 1
+
+
+def cmd_evaluate(args) -> int:
+    from cppmodel.plans.evaluate import evaluate, read_plan
+
+    inst = _load(args)
+    rep = evaluate(inst, read_plan(args.plan), operators=args.operators, tolerance_m=args.tolerance)
+    if args.json:
+        _print_json(rep)
+    else:
+        print(f"{rep['instance']}: {len(rep['uavs'])} UAVs, {rep['operators']} operator(s)   "
+              f"makespan {rep['makespan_min']:.4f} min   {'valid' if rep['valid'] else 'NOT VALID'}")
+        for u in rep["uavs"]:
+            print(f"  UAV {u['uav']}: delay {u['launch_delay_min']:.3f}  flight {u['flight_min']:.4f}  "
+                  f"time {u['time_min']:.4f}  rows {u['rows']}")
+        for n in rep["notes"]:
+            print(f"  note: {n}")
+        for p in rep["problems"]:
+            print(f"  problem: {p}")
+    return 0 if rep["valid"] else 1
+
+
+def cmd_dat(args) -> int:
+    from cppmodel.app.io import write_text
+    from cppmodel.area.geometry import generate_rows
+    from cppmodel.datfile import dat_text
+    from cppmodel.pipeline import graph_of, load_config
+
+    inst = _load(args)
+    rows = generate_rows(inst).rows
+    graph = graph_of(inst, rows)
+    if args.model == "priority":
+        from cppmodel.methods.priority import decomposition_data
+        from cppmodel.methods.registry import get, params_for
+        from cppmodel.pipeline import target_rule
+        from cppmodel.plans.targets import priority_rows
+
+        cfg = load_config(args.config)
+        prio = priority_rows(inst, rows, target_rule(inst, cfg), cfg.max_targets_per_uav)
+        data, _ = decomposition_data(graph, prio, params_for(get("priority"), cfg).max_rows)
+        text = dat_text(data, f"cppmodel decomposition data for models/priority.py: {inst.name}")
+    else:
+        text = graph.to_dat()
+    if args.output:
+        write_text(args.output, text)
+    else:
+        sys.stdout.write(text)
+    return 0
+
+
+def _origin(text: str | None):
+    if text is None:
+        return None
+    try:
+        lon, lat = (float(v) for v in text.split(","))
+    except ValueError:
+        raise InputError(f"--origin must be LON,LAT (two numbers), got {text!r}.") from None
+    return lon, lat
+
+
+def cmd_export(args) -> int:
+    from cppmodel.plans.evaluate import read_plan
+    from cppmodel.app.export import export_plan
+
+    paths = export_plan(read_plan(args.plan), args.format, args.out, origin=_origin(args.origin),
+                        altitude_m=args.altitude)
+    for p in paths:
+        print(p)
+    return 0
+
+
+def cmd_reproduce(args) -> int:
+    from cppmodel.app.reproduce import reproduce
+
+    return reproduce(out=args.out, config=args.config, seed=args.seed, grid=args.grid,
+                     quiet=args.quiet)
+
+
+def cmd_methods(args) -> int:
+    from cppmodel.methods.registry import describe
+
+    ms = describe()
+    if args.json:
+        _print_json(ms)
+        return 0
+    for m in ms:
+        flags = ", ".join(f for f, on in (("needs targets", m["needs_targets"]), ("seeded", m["stochastic"]),
+                                          ("MILP solver", m["uses_solver"])) if on)
+        print(f"{m['name']:<15} {m['kind']:<9} {m['summary']}" + (f" [{flags}]" if flags else ""))
+        for p in m["params"]:
+            print(f"{'':<16}[{m['section']}] {p['name']} = {p['default']!r}: {p['doc']}")
+    return 0
