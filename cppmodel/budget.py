@@ -33,9 +33,9 @@ class Budget:
 
     def __post_init__(self) -> None:
         if self.wall_s is not None and not (self.wall_s > 0 and math.isfinite(self.wall_s)):
-            raise InputError(f"--time-limit must be a positive number of seconds, got {self.wall_s}.")
+            raise InputError(f"a time limit must be a positive number of seconds, got {self.wall_s}.")
         if self.iterations is not None and self.iterations < 1:
-            raise InputError(f"--iterations must be a positive integer, got {self.iterations}.")
+            raise InputError(f"iterations must be a positive integer, got {self.iterations}.")
 
     def start(self) -> "Clock":
         """A clock running from now against this budget."""

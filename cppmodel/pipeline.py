@@ -65,7 +65,7 @@ def run(inst: Instance, method: str, cfg: Config | None = None, *, seed: int = 0
     rule = target_rule(inst, cfg)
     prio = priority_rows(inst, sweep.rows, rule, cfg.max_targets_per_uav)
     if m.needs_targets and prio is None:
-        raise InputError(f"{inst.path}: --method {method} needs [[targets]] in the instance; use --method exact.")
+        raise InputError(f"{inst.path}: method {method} needs [[targets]] in the instance; use method exact.")
     params = registry.params_for(m, cfg, model=model)
     budget = budget or registry.budget_for(m, params, cfg, time_limit_s, iterations)
     problem = Problem(inst.name, graph, prio if m.targets != "ignore" else None, cfg.solver, progress)

@@ -13,9 +13,19 @@ from pathlib import Path
 from cppmodel.errors import InputError
 
 
+def _positive_flags(args, *names: str) -> None:
+    """Flags that must be positive numbers, checked before any work."""
+    for name in names:
+        v = getattr(args, name, None)
+        if v is not None and not (v > 0 and v != float("inf")):
+            raise InputError(f"--{name.replace('_', '-')} must be a positive "
+                             f"{'integer' if isinstance(v, int) else 'number'}, got {v}.")
+
+
 def _load(args):
     from cppmodel.area.reader import load_instance
 
+    _positive_flags(args, "uavs", "operators")
     inst = load_instance(args.instance)
     if getattr(args, "uavs", None) is not None or getattr(args, "operators", None) is not None:
         inst = inst.with_fleet(getattr(args, "uavs", None), getattr(args, "operators", None))
@@ -54,13 +64,12 @@ def cmd_rows(args) -> int:
 def cmd_solve(args) -> int:
     from cppmodel.app.io import write_csv, write_json
     from cppmodel.app.report import plan_dict, summary, turning_points
-    from cppmodel.budget import Budget
     from cppmodel.methods import registry
     from cppmodel.pipeline import load_config, run
 
     cfg = load_config(args.config).with_solver_name(args.solver)
     origin = _origin(args.origin)  # flags first: fail before solving
-    Budget(args.time_limit, args.iterations)  # bad --time-limit/--iterations fail here, before any work
+    _positive_flags(args, "time_limit", "iterations", "altitude")  # before any work
     if registry.get(args.method).uses_solver or args.solver or args.config:
         from cppmodel.solvers import check_solver
 
@@ -90,6 +99,7 @@ def cmd_evaluate(args) -> int:
     from cppmodel.plans.evaluate import evaluate, read_plan
 
     inst = _load(args)
+    _positive_flags(args, "tolerance")
     rep = evaluate(inst, read_plan(args.plan), operators=args.operators, tolerance_m=args.tolerance)
     if args.json:
         _print_json(rep)

@@ -205,7 +205,7 @@ def _markdown(g, tsz: pd.DataFrame, ce: pd.DataFrame, pvo: pd.DataFrame, tgt: pd
     """The README's tables: per island and paper fleet, the methods, the printed time, detection times."""
     med = tsz.groupby(["island", "uavs", "operators", "method"])["makespan_min"].median()
     printed = {(r.island, r.uavs, r.operators, r.method): r.printed_min for r in pvo.itertuples()}
-    methods = [m for m in NAMES if m in set(tsz.method)]
+    methods = list(dict.fromkeys(m for ms in g["fleets"].values() for m in ms if m in set(tsz.method)))
     rows = []
     for isl in g["islands"]:
         for u, o in g["paper_fleets"]:

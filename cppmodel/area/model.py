@@ -49,14 +49,14 @@ class Fleet:
         m = self.uavs if uavs is None else uavs
         o = self.operators if operators is None else operators
         if m < 1:
-            raise InputError(f"--uavs must be a positive integer, got {m}.")
+            raise InputError(f"the number of UAVs must be a positive integer, got {m}.")
         if o < 1:
-            raise InputError(f"--operators must be a positive integer, got {o}.")
+            raise InputError(f"the number of operators must be a positive integer, got {o}.")
         speeds = self.speeds_m_per_s
         if len(speeds) != m:
             if len(set(speeds)) > 1:
                 raise InputError(
-                    f"the fleet lists {len(speeds)} different speeds; --uavs {m} needs as many."
+                    f"the fleet lists {len(speeds)} different speeds; {m} UAVs need as many."
                 )
             speeds = (speeds[0],) * m
         return replace(self, uavs=m, operators=o, speeds_m_per_s=speeds)

@@ -48,7 +48,7 @@ def load_model(name_or_path: str = "coverage"):
         try:
             mod = importlib.import_module(f"cppmodel.models.{name_or_path}")
         except ModuleNotFoundError:
-            raise InputError(f"--model {name_or_path!r} is neither a file ending in .py nor a model in models/ "
+            raise InputError(f"model {name_or_path!r} is neither a file ending in .py nor a model in models/ "
                              f"(coverage, priority).") from None
     if not hasattr(mod, "model"):
         raise InputError(f"{name_or_path}: the model file defines no module-level 'model'.")

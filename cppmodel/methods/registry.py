@@ -38,7 +38,7 @@ def get(name: str) -> Method:
     try:
         return METHODS[name]
     except KeyError:
-        raise InputError(f"--method must be one of {', '.join(NAMES)}, got {name!r}.") from None
+        raise InputError(f"method must be one of {', '.join(NAMES)}, got {name!r}.") from None
 
 
 def params_for(method: Method, cfg: Config, **overrides):

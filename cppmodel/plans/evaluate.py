@@ -54,7 +54,7 @@ def evaluate(inst: Instance, data: dict, *, operators: int | None = None, tolera
     turning points to the instance's rows.
     """
     if not (math.isfinite(tolerance_m) and tolerance_m > 0):
-        raise InputError(f"--tolerance must be a positive number of metres, got {tolerance_m}.")
+        raise InputError(f"the tolerance must be a positive number of metres, got {tolerance_m}.")
     o = operators if operators is not None else data.get("operators", inst.fleet.operators)
     if isinstance(o, bool) or not isinstance(o, int) or o < 1:
         raise InputError(f"operators must be a positive integer, got {o!r}.")

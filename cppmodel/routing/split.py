@@ -157,7 +157,7 @@ def limit_message(graph: Graph, method: str) -> str:
         return (f"{method}: a row alone needs {worst:.2f} min of flight (out and back), more than "
                 f"max_flight_time_min = {lim:g}; no plan can keep the endurance limit.")
     return (f"{method} found no way to share the rows among {graph.uavs} UAVs with each flying "
-            f"at most max_flight_time_min = {lim:g} min; add UAVs, raise the limit or try --method exact.")
+            f"at most max_flight_time_min = {lim:g} min; add UAVs, raise the limit or try the exact method.")
 
 
 def wall_note(clock, done: str) -> str:

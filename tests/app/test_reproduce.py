@@ -12,43 +12,29 @@ import pytest
 ROOT = Path(__file__).resolve().parents[2]
 
 
+DATA = ROOT / "tests" / "data"
+
+
 @pytest.fixture(scope="module")
 def results(tmp_path_factory) -> Path:
     """Run reproduce once on a two-island, two-fleet grid with every method family."""
-    tmp = tmp_path_factory.mktemp("rep")
-    inst = ROOT / "instances"
-    grid = tmp / "grid.toml"
-    grid.write_text(f'''
-methods = ["priority", "priority-exact", "coverage", "uniform", "gd", "aco-priority"]
-seeds = [3]
-[[fleets]]
-uavs = 2
-operators = 1
-[[fleets]]
-uavs = 3
-operators = 2
-[[islands]]
-name = "Jinghong"
-instance = "{inst / 'jinghong.toml'}"
-printed_instance = "{inst / 'printed/jinghong_printed.toml'}"
-  [[islands.printed]]
-  experiment = "priority, 2 operators, 3 UAVs"
-  uavs = 3
-  operators = 2
-  method = "priority"
-  printed_min = 13.1539
-  routes = "{inst / 'printed/plans/jinghong_2op_3uav_priority.json'}"
-[[islands]]
-name = "Middle Reef (synthetic)"
-instance = "{inst / 'middle_reef.toml'}"
-''')
-    out = tmp / "out"
-    cfg = tmp / "cfg.toml"
-    cfg.write_text("[aco]\niterations = 30\nants = 8\n")
-    r = subprocess.run([sys.executable, "-m", "cppmodel.app.cli", "reproduce", "--grid", str(grid), "--out", str(out),
-                        "--config", str(cfg)], capture_output=True, text=True, timeout=300)
+    out = tmp_path_factory.mktemp("rep") / "out"
+    r = subprocess.run([sys.executable, "-m", "cppmodel.app.cli", "reproduce", "--grid",
+                        str(DATA / "reproduce_small_grid.toml"), "--out", str(out),
+                        "--config", str(DATA / "reproduce_small_config.toml")],
+                       capture_output=True, text=True, timeout=300)
     assert r.returncode == 0, r.stderr
     return out
+
+
+@pytest.mark.parametrize("name", ["tsz", "ce", "paper_vs_ours", "uav_times", "targets", "rows"])
+def test_same_numbers_as_before_the_registry(results, name):
+    """Every number reproduce writes equals what cppmodel 0.1.0 wrote for the same grid (timings aside)."""
+    before = pd.read_csv(DATA / "reproduce_reference" / f"{name}.csv")
+    now = pd.read_csv(results / f"{name}.csv")
+    timing = [c for c in before.columns if c.endswith("seconds")]
+    pd.testing.assert_frame_equal(now.drop(columns=timing), before.drop(columns=timing),
+                                  check_exact=False, rtol=1e-9, atol=1e-9)
 
 
 def test_files_written(results):

@@ -104,7 +104,7 @@ def test_with_fleet_overrides_size():
     inst = make_instance().with_fleet(3, 2)
     assert (inst.fleet.uavs, inst.fleet.operators) == (3, 2)
     assert inst.fleet.speeds_m_per_s == (12.5, 12.5, 12.5)
-    with pytest.raises(InputError, match="--uavs"):
+    with pytest.raises(InputError, match="number of UAVs"):
         make_instance().with_fleet(0, None)
 
 
