@@ -17,6 +17,13 @@ class SolverUnavailable(InputError):
     """The configured solver is not installed or cannot be started."""
 
 
+class PlanRejected(RuntimeError):
+    """A plan file that must not become a mission (edited, without routes, or failing the checker).
+
+    The CLI prints the message and exits with status 1; no file is written.
+    """
+
+
 class PlanError(RuntimeError):
     """A plan of one of cppmodel's own methods failed the independent checker: a bug.
 

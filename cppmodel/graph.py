@@ -52,6 +52,7 @@ class Graph:
     operators: int                # O
     max_flight_time_min: float | None = None
     wind: Point = (0.0, 0.0)      # metres per minute, the direction the air moves
+    battery_swap_min: float | None = None  # ground time between sorties (None: one sortie each)
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "points", np.asarray(self.points, dtype=float))
@@ -173,7 +174,7 @@ class Graph:
 
 def build_graph(launch: Point, rows: Sequence, *, speeds_m_per_s: Sequence[float],
                 setup_time_min: float, operators: int, max_flight_time_min: float | None = None,
-                wind_m_per_s: Point = (0.0, 0.0)) -> Graph:
+                wind_m_per_s: Point = (0.0, 0.0), battery_swap_min: float | None = None) -> Graph:
     """The graph of a launch point and rows (``(start, end)`` pairs or objects with both).
 
     Speeds are per UAV in metres per second (one number per UAV, launch order); the
@@ -186,4 +187,4 @@ def build_graph(launch: Point, rows: Sequence, *, speeds_m_per_s: Sequence[float
     v = np.asarray(speeds_m_per_s, dtype=float) * 60.0  # m/s -> m/min
     wind = (float(wind_m_per_s[0]) * 60.0, float(wind_m_per_s[1]) * 60.0)
     return Graph(np.asarray(pts, dtype=float), v, float(setup_time_min), int(operators),
-                 max_flight_time_min, wind)
+                 max_flight_time_min, wind, battery_swap_min)

@@ -9,7 +9,7 @@ file's plan that fails it (an edited model) becomes ``no_solution`` with the rea
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 from cppmodel.area.geometry import Sweep, generate_rows
 from cppmodel.area.model import Instance, Row
@@ -42,7 +42,7 @@ def graph_of(inst: Instance, rows: tuple[Row, ...] | list[Row]) -> Graph:
     f = inst.fleet
     return build_graph(inst.launch, rows, speeds_m_per_s=f.speeds_m_per_s, setup_time_min=f.setup_time_min,
                        operators=f.operators, max_flight_time_min=f.max_flight_time_min,
-                       wind_m_per_s=inst.wind_vector_m_per_s)
+                       wind_m_per_s=inst.wind_vector_m_per_s, battery_swap_min=f.battery_swap_min)
 
 
 def target_rule(inst: Instance, cfg: Config) -> str:
@@ -68,19 +68,23 @@ def run(inst: Instance, method: str, cfg: Config | None = None, *, seed: int = 0
         raise InputError(f"{inst.path}: method {method} needs [[targets]] in the instance; use method exact.")
     params = registry.params_for(m, cfg, model=model)
     budget = budget or registry.budget_for(m, params, cfg, time_limit_s, iterations)
-    problem = Problem(inst.name, graph, prio if m.targets != "ignore" else None, cfg.solver, progress)
+    sorties = graph.battery_swap_min is not None and graph.max_flight_time_min is not None
+    solve_graph = replace(graph, max_flight_time_min=None) if sorties else graph
+    problem = Problem(inst.name, solve_graph, prio if m.targets != "ignore" else None, cfg.solver, progress)
     plan = m.solve(problem, params, budget, seed).with_(method=method)
     if plan.has_routes and plan.bound_min is None:
         plan = with_proven_bound(plan, problem, cfg)
-    plan = _checked(plan, m, problem)
+    if sorties and plan.has_routes:
+        plan = in_sorties(plan, graph)
+    plan = _checked(plan, m, graph, problem.prio)
     if plan.has_routes and inst.targets:
         plan = plan.with_(targets=target_reports(inst, sweep.rows, graph, plan, rule, sweep.footprint_m))
     return Run(inst, sweep, graph, plan, rule)
 
 
-def _checked(plan: Plan, m: Method, problem: Problem) -> Plan:
+def _checked(plan: Plan, m: Method, graph: Graph, prio) -> Plan:
     """The plan if it passes the checker (and targets first where the method promises it)."""
-    problems = plan_problems(plan, problem.graph)
+    problems = plan_problems(plan, graph)
     if problems and m.kind == "milp":  # an edited model may allow what eqs 3-9 forbid: say so
         return no_plan(instance=plan.instance, method=plan.method, status="no_solution", bound_min=plan.bound_min,
                        solve_seconds=plan.solve_seconds, solver=plan.solver, stats=plan.stats,
@@ -88,8 +92,8 @@ def _checked(plan: Plan, m: Method, problem: Problem) -> Plan:
                                + "); check the model's constraints")
     if problems:
         raise PlanError(f"plan from method '{plan.method}' failed the checker: " + "; ".join(problems))
-    if plan.has_routes and problem.prio is not None:
-        bad = targets_first_ok(plan, problem.prio)
+    if plan.has_routes and prio is not None:
+        bad = targets_first_ok(plan, prio)
         if bad:
             raise PlanError(f"plan from method '{plan.method}' breaks targets-first: " + "; ".join(bad))
     return plan
@@ -112,3 +116,34 @@ def with_proven_bound(plan: Plan, problem: Problem, cfg: Config) -> Plan:
         return plan
     return plan.with_(bound_min=best.makespan_min, gap=relative_gap(plan.makespan_min, best.makespan_min),
                       stats={**plan.stats, "bound_from": best.method})
+
+
+def in_sorties(plan: Plan, graph: Graph) -> Plan:
+    """A plan made without the flight limit, each UAV's rows cut into sorties that keep it.
+
+    The method planned as if one battery flew everything; landing between rows costs
+    ``battery_swap_min`` per landing. Its bound (the relaxed problem's) stays valid, but a
+    plan that needed sorties is no longer proven optimal (``feasible``, gap from it).
+    """
+    from cppmodel.plans.plan import make_plan
+    from cppmodel.routing.sorties import cut_sorties, worst_row
+
+    sorties = []
+    for k, seq in enumerate(plan.sequences()):
+        cut = cut_sorties(graph, k, seq)
+        if cut is None:
+            r, need = worst_row(graph)
+            return no_plan(instance=plan.instance, method=plan.method, status="no_solution",
+                           solve_seconds=plan.solve_seconds, solver=plan.solver, stats=plan.stats,
+                           message=f"row {r} alone needs {need:.2f} min of flight (out and back), more than "
+                                   f"max_flight_time_min = {graph.max_flight_time_min:g}: no sortie can fly it")
+        sorties.append(cut)
+    n = [len(s) for s in sorties]
+    status = plan.status if max(n, default=1) <= 1 else "feasible"
+    note = "" if status == plan.status else (
+        f"flown in sorties ({', '.join(f'UAV {k + 1}: {c}' for k, c in enumerate(n) if c > 1)}), "
+        f"{graph.battery_swap_min:g} min on the ground per battery swap; the bound is the one-battery optimum")
+    out = make_plan(graph, [], sorties=sorties, instance=plan.instance, method=plan.method, status=status,
+                    bound_min=plan.bound_min, solve_seconds=plan.solve_seconds, solver=plan.solver,
+                    message="; ".join(x for x in (plan.message, note) if x), stats=plan.stats)
+    return out

@@ -11,7 +11,7 @@ import argparse
 import sys
 
 from cppmodel.app import commands
-from cppmodel.errors import InputError, PlanError
+from cppmodel.errors import InputError, PlanError, PlanRejected
 
 EXIT_INPUT = 2
 FORMATS = ("qgc", "wpl", "kml", "geojson")
@@ -126,6 +126,9 @@ def main(argv: list[str] | None = None) -> int:
     except InputError as exc:
         print(f"cppmodel: {exc}", file=sys.stderr)
         return EXIT_INPUT
+    except PlanRejected as exc:
+        print(f"cppmodel: {exc}", file=sys.stderr)
+        return 1
     except PlanError as exc:
         print(f"cppmodel: internal error, a plan failed the checker: {exc}", file=sys.stderr)
         return 3

@@ -96,7 +96,8 @@ def cmd_solve(args) -> int:
 
 
 def cmd_evaluate(args) -> int:
-    from cppmodel.plans.evaluate import evaluate, read_plan
+    from cppmodel.plans.evaluate import evaluate
+    from cppmodel.plans.planfile import read_plan
 
     inst = _load(args)
     _positive_flags(args, "tolerance")
@@ -155,7 +156,7 @@ def _origin(text: str | None):
 
 
 def cmd_export(args) -> int:
-    from cppmodel.plans.evaluate import read_plan
+    from cppmodel.plans.planfile import read_plan
     from cppmodel.app.export import export_plan
 
     paths = export_plan(read_plan(args.plan), args.format, args.out, origin=_origin(args.origin),

@@ -5,6 +5,7 @@ from __future__ import annotations
 import pandas as pd
 
 from cppmodel.pipeline import Run
+from cppmodel.plans.planfile import file_sha256, with_checksum
 
 
 def _r(x, nd=6):
@@ -31,6 +32,10 @@ def plan_dict(run: Run) -> dict:
         "setup_time_min": inst.fleet.setup_time_min,
         "speed_m_per_s": inst.fleet.speed_m_per_s,
         "max_flight_time_min": inst.fleet.max_flight_time_min,
+        "battery_swap_min": inst.fleet.battery_swap_min,
+        "wind": None if inst.wind is None else {"speed_m_per_s": inst.wind.speed_m_per_s,
+                                                "from_deg": inst.wind.from_deg},
+        "wind_m_per_s": list(inst.wind_vector_m_per_s),
         "altitude_m": inst.sensor.altitude_m if inst.sensor else None,
         "crs": inst.crs,
         "local_crs": inst.projector.local_crs if inst.projector is not None else None,
@@ -49,11 +54,22 @@ def plan_dict(run: Run) -> dict:
             {"uav": u.uav, "launch_delay_min": _r(u.launch_delay_min), "flight_min": _r(u.flight_min),
              "speed_m_per_s": inst.fleet.speeds_m_per_s[u.uav - 1],
              "time_min": _r(u.time_min), "route": out(u.route), "rows": list(u.rows),
-             "reversed": list(u.reversed)}
+             "reversed": list(u.reversed), "sorties": [_r(f) for f in u.sorties]}
             for u in plan.uavs],
         "stats": {k: v for k, v in plan.stats.items() if isinstance(v, (int, float, str, type(None)))},
+        "instance_sha256": file_sha256(inst.path),
+        "cppmodel_version": _version(),
     }
-    return d
+    return with_checksum(d)
+
+
+def _version() -> str:
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        return version("cppmodel")
+    except PackageNotFoundError:
+        return "unknown"
 
 
 def turning_points(run: Run, **extra) -> pd.DataFrame:

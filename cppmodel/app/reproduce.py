@@ -133,7 +133,8 @@ def _rows_table(g) -> pd.DataFrame:
 
 
 def _paper_vs_ours(g, results, cfg) -> pd.DataFrame:
-    from cppmodel.plans.evaluate import evaluate, read_plan
+    from cppmodel.plans.evaluate import evaluate
+    from cppmodel.plans.planfile import read_plan
 
     rows = []
     for isl in g["islands"]:

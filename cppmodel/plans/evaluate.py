@@ -13,36 +13,13 @@ flown exactly once and whole.
 
 from __future__ import annotations
 
-import json
 import math
-from pathlib import Path
 
 from cppmodel.plans.checker import leg_minutes, plan_problems, route_rows
 from cppmodel.errors import InputError
 from cppmodel.area.geometry import generate_rows
 from cppmodel.area.model import Instance
 from cppmodel.plans.plan import Plan, UavRoute
-
-
-def read_plan(path: str | Path) -> dict:
-    """Read a plan JSON file, or raise one clear InputError."""
-    p = Path(path)
-    if not p.is_file():
-        raise InputError(f"{path}: no such plan file.")
-    try:
-        data = json.loads(p.read_text(encoding="utf-8"))
-    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
-        raise InputError(f"{path}: not valid JSON ({exc}).") from None
-    uavs = data.get("uavs") if isinstance(data, dict) else None
-    if not isinstance(uavs, list) or not uavs:
-        raise InputError(f"{path}: key 'uavs' must be a non-empty list of {{\"route\": [[x, y], ...]}}.")
-    for i, u in enumerate(uavs):
-        route = u.get("route") if isinstance(u, dict) else None
-        if not isinstance(route, list) or not all(
-                isinstance(q, list) and len(q) == 2 and all(isinstance(c, (int, float)) and not isinstance(c, bool)
-                                                          and math.isfinite(c) for c in q) for q in route):
-            raise InputError(f"{path}: key 'uavs[{i}].route' must be a list of points [x, y] of finite numbers.")
-    return data
 
 
 def evaluate(inst: Instance, data: dict, *, operators: int | None = None, tolerance_m: float = 5.0) -> dict:

@@ -34,6 +34,7 @@ class UavRoute:
     launch_delay_min: float
     flight_min: float
     time_min: float
+    sorties: tuple[float, ...] = ()  # flight minutes of each sortie when there are several
 
     @property
     def used(self) -> bool:
@@ -99,6 +100,26 @@ def uav_route(graph: Graph, k: int, seq: Sequence_) -> UavRoute:
                     delay, flight, flight + delay)
 
 
+def sortie_route(graph: Graph, k: int, sorties: Sequence[Sequence_]) -> UavRoute:
+    """UAV k's (1-based) route over several sorties, landing at the launch point between them.
+
+    Its time is eq 3's delay + every sortie's flight + ``battery_swap_min`` per landing.
+    """
+    sorties = [list(s) for s in sorties if s]
+    if len(sorties) <= 1:
+        return uav_route(graph, k, sorties[0] if sorties else [])
+    nodes = [0]
+    for s in sorties:
+        nodes += graph.node_path(s)[1:] + [0]
+    flights = tuple(graph.flight(k - 1, s) for s in sorties)
+    delay = graph.delay(k)
+    swaps = (graph.battery_swap_min or 0.0) * (len(sorties) - 1)
+    route = tuple((float(graph.points[i, 0]), float(graph.points[i, 1])) for i in nodes)
+    seq = [x for s in sorties for x in s]
+    return UavRoute(k, tuple(r for r, _ in seq), tuple(bool(v) for _, v in seq), route, delay,
+                    sum(flights), delay + sum(flights) + swaps, flights)
+
+
 def relative_gap(makespan: float | None, bound: float | None) -> float | None:
     """``(makespan - bound) / makespan``, 0 when equal to rounding, None without a bound."""
     if bound is None or makespan is None or makespan <= 0:
@@ -110,12 +131,19 @@ def relative_gap(makespan: float | None, bound: float | None) -> float | None:
 def make_plan(graph: Graph, sequences: Sequence[Sequence_], *, instance: str, method: str,
               status: str = "feasible", bound_min: float | None = None,
               solve_seconds: float = 0.0, solver: str | None = None, message: str = "",
-              stats: dict | None = None) -> Plan:
-    """A plan from per-UAV sequences (UAVs in launch order, missing ones unused)."""
-    seqs = list(sequences) + [[] for _ in range(graph.uavs - len(sequences))]
-    if len(seqs) > graph.uavs:
-        raise ValueError(f"{len(seqs)} routes for {graph.uavs} UAVs")
-    uavs = tuple(uav_route(graph, k + 1, s) for k, s in enumerate(seqs))
+              stats: dict | None = None, sorties: Sequence[Sequence[Sequence_]] | None = None) -> Plan:
+    """A plan from per-UAV sequences (UAVs in launch order, missing ones unused).
+
+    ``sorties``, when given, replaces ``sequences``: per UAV, its sorties' sequences.
+    """
+    if sorties is not None:
+        sorties = list(sorties) + [[] for _ in range(graph.uavs - len(sorties))]
+        uavs = tuple(sortie_route(graph, k + 1, s) for k, s in enumerate(sorties))
+    else:
+        seqs = list(sequences) + [[] for _ in range(graph.uavs - len(sequences))]
+        if len(seqs) > graph.uavs:
+            raise ValueError(f"{len(seqs)} routes for {graph.uavs} UAVs")
+        uavs = tuple(uav_route(graph, k + 1, s) for k, s in enumerate(seqs))
     makespan = max((u.time_min for u in uavs), default=0.0)
     if status == "optimal" and bound_min is None:
         bound_min = makespan

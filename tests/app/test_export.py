@@ -14,7 +14,13 @@ from pyproj import Geod, Transformer
 
 import cppmodel.app.io
 from cppmodel.errors import InputError
-from cppmodel.app.export import export_plan, plot_geojson
+from cppmodel.app.export import export_plan as _export_plan
+from cppmodel.app.export import plot_geojson
+
+
+def export_plan(*args, **kw):
+    """The format writers on hand-made plans (no checksum): the check is tested in test_export_check.py."""
+    return _export_plan(*args, check=False, **kw)
 
 TOL = 1e-7  # degrees
 KML = "{http://www.opengis.net/kml/2.2}"

@@ -10,7 +10,8 @@ import pytest
 from conftest import DATA, INSTANCES, PRINTED, cli, cli_json, eq3_time, rows_instance
 from cppmodel.plans.checker import check_plan, plan_problems
 from cppmodel.errors import InputError, PlanError
-from cppmodel.plans.evaluate import evaluate, read_plan
+from cppmodel.plans.evaluate import evaluate
+from cppmodel.plans.planfile import read_plan
 from cppmodel.methods.exact import solve_exact
 from cppmodel.pipeline import graph_of as build_graph
 from cppmodel.area.reader import load_instance

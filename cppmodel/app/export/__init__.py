@@ -14,7 +14,8 @@ from cppmodel.app import io as cio
 from cppmodel.app.export.maps import colour, geojson, kml, plot_geojson
 from cppmodel.app.export.mission import Mission
 from cppmodel.app.export.waypoints import FIRMWARE_TYPES, qgc, wpl
-from cppmodel.errors import InputError
+from cppmodel.errors import InputError, PlanRejected
+from cppmodel.plans.planfile import verify_plan
 
 FORMATS = ("qgc", "wpl", "kml", "geojson")
 __all__ = ["FORMATS", "colour", "export_plan", "plot_geojson"]
@@ -22,7 +23,7 @@ __all__ = ["FORMATS", "colour", "export_plan", "plot_geojson"]
 
 def export_plan(plan: dict, fmt: str, out_dir, *, origin: tuple[float, float] | None = None,
                 altitude_m: float | None = None, plan_name: str | None = None,
-                firmware: str = "px4") -> list[Path]:
+                firmware: str = "px4", check: bool = True) -> list[Path]:
     """Write a solved plan as mission files for ground stations or map viewers.
 
     Parameters
@@ -41,6 +42,9 @@ def export_plan(plan: dict, fmt: str, out_dir, *, origin: tuple[float, float] | 
         File stem; defaults to a slug of the instance name and the method.
     firmware : {"px4", "ardupilot"}
         Autopilot recorded in ``qgc`` files.
+    check : bool
+        Refuse a plan that :func:`cppmodel.plans.planfile.verify_plan` rejects (edited,
+        without routes, failing the checker). Only tests of the format writers turn it off.
 
     Returns
     -------
@@ -49,6 +53,8 @@ def export_plan(plan: dict, fmt: str, out_dir, *, origin: tuple[float, float] | 
 
     Raises
     ------
+    PlanRejected
+        When ``check`` and the plan must not be flown; nothing is written.
     InputError
         For an unknown format or firmware, a plan that cannot be placed on the
         map, a missing altitude or speed, or malformed plan data.
@@ -58,6 +64,10 @@ def export_plan(plan: dict, fmt: str, out_dir, *, origin: tuple[float, float] | 
     if firmware not in FIRMWARE_TYPES:
         raise InputError(f"firmware {firmware!r} is not known; use one of {', '.join(FIRMWARE_TYPES)}.")
     m = Mission(plan, origin, altitude_m, plan_name)
+    if check:
+        problems = verify_plan(plan)
+        if problems:
+            raise PlanRejected(f"plan {m.name} cannot become a mission: " + "; ".join(problems) + ".")
     out = Path(out_dir)
     if fmt == "qgc":
         return [cio.write_json(out / f"{m.stem}_uav{u['uav']}.plan", qgc(m, u, firmware)) for u in m.uavs]

@@ -1,0 +1,65 @@
+"""Multi-sortie endurance: one UAV's rows cut into sorties that each keep the flight limit.
+
+With ``[fleet] battery_swap_min`` a UAV may land between rows, take ``battery_swap_min`` on
+the ground and fly on; its time is its launch delay + every sortie's flight + the swaps.
+Given the order and directions of a UAV's rows, :func:`cut_sorties` chooses where to land
+so that each sortie (launch -> rows -> launch) keeps ``max_flight_time_min`` and the sum
+of flights and swaps is least: a shortest path over cut points,
+``f(j) = min_i f(i) + swap + flight(i..j-1)`` with ``flight(i, j) = a(i) + b(j)`` separable
+(:mod:`cppmodel.routing.linear`), O(L^2) vectorised per UAV.
+
+Why the relaxed plan's makespan stays a lower bound: a sortie's return to the launch point
+and the next take-off replace one transit leg by two, and in a uniform wind the straight
+leg is the fastest way between two points (the triangle inequality holds for flight
+times), so a UAV's time with sorties is at least its time flying the same rows in one go.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from cppmodel.graph import Graph
+from cppmodel.routing.codes import encode
+from cppmodel.routing.linear import piece_terms
+
+Seq = list[tuple[int, bool]]
+
+
+def cut_sorties(graph: Graph, k: int, seq: Seq) -> list[Seq] | None:
+    """UAV k's (0-based) rows ``seq`` as sorties of least flight + swaps; None if a row alone is too long."""
+    lim, swap = graph.max_flight_time_min, graph.battery_swap_min or 0.0
+    if not seq or lim is None:
+        return [list(seq)] if seq else []
+    a, b = (t[0] for t in piece_terms(_alone(graph, k), np.asarray(encode(seq))))  # flights only
+    L = len(seq)
+    f = np.full(L + 1, np.inf)
+    f[0] = 0.0
+    arg = np.zeros(L + 1, dtype=int)
+    for j in range(1, L + 1):
+        flight = a[:j] + b[j]
+        cand = np.where(flight <= lim + 1e-9, f[:j] + flight + swap, np.inf)
+        i = int(np.argmin(cand))
+        f[j], arg[j] = cand[i], i
+    if not np.isfinite(f[L]):
+        return None
+    cuts, j = [], L
+    while j > 0:
+        cuts.append((int(arg[j]), j))
+        j = int(arg[j])
+    return [list(seq[i:j]) for i, j in reversed(cuts)]
+
+
+def _alone(graph: Graph, k: int) -> Graph:
+    """A one-UAV graph of UAV k (its airspeed, no delay) for the separable piece terms."""
+    from dataclasses import replace
+
+    return replace(graph, airspeed=graph.airspeed[k:k + 1], setup_time_min=0.0, operators=1)
+
+
+def worst_row(graph: Graph) -> tuple[int, float]:
+    """The row whose best out-and-back flight (any UAV, either way) is longest, and that flight."""
+    best = []
+    for r in range(graph.n_rows):
+        best.append(min(graph.flight(k, [(r, v)]) for k in range(graph.uavs) for v in (False, True)))
+    r = int(np.argmax(best))
+    return r, float(best[r])
