@@ -62,37 +62,60 @@ def cmd_rows(args) -> int:
 
 
 def cmd_solve(args) -> int:
-    from cppmodel.app.io import write_csv, write_json
-    from cppmodel.app.report import plan_dict, summary, turning_points
+    from cppmodel.app.report import plan_dict, summary
     from cppmodel.methods import registry
     from cppmodel.pipeline import load_config, run
 
     cfg = load_config(args.config).with_solver_name(args.solver)
     origin = _origin(args.origin)  # flags first: fail before solving
-    _positive_flags(args, "time_limit", "iterations", "altitude")  # before any work
+    _positive_flags(args, "time_limit", "iterations", "altitude")
+    if args.out:
+        from cppmodel.app.io import check_output_dir
+
+        check_output_dir(args.out, "--out")
     if registry.get(args.method).uses_solver or args.solver or args.config:
         from cppmodel.solvers import check_solver
 
         check_solver(cfg.solver, flag="--solver" if args.solver else "solver.name")  # before any model
     inst = _load(args)
+    if args.export:
+        _export_preflight(args, inst, origin)
     progress = None if args.quiet else (lambda line: print(f"cppmodel: {line}", file=sys.stderr, flush=True))
     result = run(inst, args.method, cfg, seed=args.seed, model=args.model, time_limit_s=args.time_limit,
                  iterations=args.iterations, progress=progress)
     d = plan_dict(result)
-    stem = f"{Path(inst.path).stem}_{args.method}"
+    _write_solve_outputs(args, inst, result, d, origin)
+    if args.json:
+        _print_json(d)
+    else:
+        print(summary(result))
+    return 0 if result.plan.has_routes else 1
+
+
+def _export_preflight(args, inst, origin) -> None:
+    """What --export will need (a frame on the map, an altitude, a folder), before solving."""
+    from cppmodel.app.export.mission import preflight
+    from cppmodel.app.io import check_output_dir
+
+    altitude = args.altitude if args.altitude is not None else (inst.sensor.altitude_m if inst.sensor else None)
+    preflight(inst.name, inst.crs, origin, altitude)
+    check_output_dir(args.out or ".", "--out")
+
+
+def _write_solve_outputs(args, inst, result, d: dict, origin) -> None:
+    """The plan JSON and turning points (--out), then the mission files (--export)."""
+    from cppmodel.app.io import write_csv, write_json
+    from cppmodel.app.report import turning_points
+
     if args.out:
+        stem = f"{Path(inst.path).stem}_{args.method}"
         out = Path(args.out)
         write_json(out / f"{stem}.json", d)
         write_csv(out / f"{stem}_turning_points.csv", turning_points(result))
     if args.export and result.plan.has_routes:
         from cppmodel.app.export import export_plan
 
-        export_plan(d, args.export, args.out or ".", origin=origin, plan_name=stem)
-    if args.json:
-        _print_json(d)
-    else:
-        print(summary(result))
-    return 0 if result.plan.has_routes else 1
+        export_plan(d, args.export, args.out or ".", origin=origin, altitude_m=args.altitude)
 
 
 def cmd_evaluate(args) -> int:
@@ -123,6 +146,10 @@ def cmd_dat(args) -> int:
     from cppmodel.datfile import dat_text
     from cppmodel.pipeline import graph_of, load_config
 
+    if args.output:
+        from cppmodel.app.io import check_output_file
+
+        check_output_file(args.output, "-o")
     inst = _load(args)
     rows = generate_rows(inst).rows
     graph = graph_of(inst, rows)
@@ -156,9 +183,11 @@ def _origin(text: str | None):
 
 
 def cmd_export(args) -> int:
-    from cppmodel.plans.planfile import read_plan
     from cppmodel.app.export import export_plan
+    from cppmodel.app.io import check_output_dir
+    from cppmodel.plans.planfile import read_plan
 
+    check_output_dir(args.out, "--out")
     paths = export_plan(read_plan(args.plan), args.format, args.out, origin=_origin(args.origin),
                         altitude_m=args.altitude)
     for p in paths:
@@ -167,8 +196,10 @@ def cmd_export(args) -> int:
 
 
 def cmd_reproduce(args) -> int:
+    from cppmodel.app.io import check_output_dir
     from cppmodel.app.reproduce import reproduce
 
+    check_output_dir(args.out, "--out")
     return reproduce(out=args.out, config=args.config, seed=args.seed, grid=args.grid,
                      quiet=args.quiet)
 

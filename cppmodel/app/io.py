@@ -9,6 +9,8 @@ import tempfile
 from pathlib import Path
 from typing import Any
 
+from cppmodel.errors import InputError
+
 
 def _umask_mode() -> int:
     """The mode an ordinary new file gets (mkstemp's are private, 0600)."""
@@ -55,3 +57,41 @@ def write_figure(path: str | os.PathLike[str], fig: Any, dpi: int = 120) -> Path
     buf = _io.BytesIO()
     fig.savefig(buf, format="png", dpi=dpi, bbox_inches="tight")
     return write_bytes(path, buf.getvalue())
+
+
+def _writable_ancestor(p: Path) -> Path:
+    """The nearest existing folder at or above ``p``."""
+    anc = p
+    while not anc.exists() and anc != anc.parent:
+        anc = anc.parent
+    return anc
+
+
+def _probe(folder: Path, flag: str, path) -> None:
+    """Fail unless a file can be created in ``folder`` (permissions, read-only file systems)."""
+    if not folder.is_dir():
+        raise InputError(f"{flag} {path}: {folder} is a file, not a folder; give another path.")
+    try:
+        with tempfile.TemporaryFile(dir=folder):
+            pass
+    except OSError as exc:
+        raise InputError(f"{flag} {path}: cannot write in {folder} ({exc.strerror or exc}); "
+                         "give a folder you can write to.") from None
+
+
+def check_output_dir(path, flag: str) -> Path:
+    """An output folder that exists or can be made, and can be written: checked before any work."""
+    p = Path(path)
+    if p.exists() and not p.is_dir():
+        raise InputError(f"{flag} {path}: a file of that name exists; give a folder.")
+    _probe(_writable_ancestor(p), flag, path)
+    return p
+
+
+def check_output_file(path, flag: str) -> Path:
+    """An output file whose folder can be written (not itself a folder): checked before any work."""
+    p = Path(path)
+    if p.is_dir():
+        raise InputError(f"{flag} {path}: is a folder; give a file name.")
+    _probe(_writable_ancestor(p.parent if str(p.parent) else Path(".")), flag, path)
+    return p

@@ -63,11 +63,12 @@ def export_plan(plan: dict, fmt: str, out_dir, *, origin: tuple[float, float] | 
         raise InputError(f"export format {fmt!r} is not known; use one of {', '.join(FORMATS)}.")
     if firmware not in FIRMWARE_TYPES:
         raise InputError(f"firmware {firmware!r} is not known; use one of {', '.join(FIRMWARE_TYPES)}.")
-    m = Mission(plan, origin, altitude_m, plan_name)
     if check:
-        problems = verify_plan(plan)
+        problems = verify_plan(plan) if isinstance(plan, dict) else ["it is not a JSON object"]
         if problems:
-            raise PlanRejected(f"plan {m.name} cannot become a mission: " + "; ".join(problems) + ".")
+            name = repr(str(plan.get("instance") or "plan")) if isinstance(plan, dict) else "''"
+            raise PlanRejected(f"plan {name} cannot become a mission: " + "; ".join(problems) + ".")
+    m = Mission(plan, origin, altitude_m, plan_name)
     out = Path(out_dir)
     if fmt == "qgc":
         return [cio.write_json(out / f"{m.stem}_uav{u['uav']}.plan", qgc(m, u, firmware)) for u in m.uavs]

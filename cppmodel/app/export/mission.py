@@ -137,3 +137,11 @@ def _stem(plan: dict, plan_name: str | None) -> str:
         if slug := re.sub(r"[^a-z0-9]+", "-", text.lower()).strip("-"):
             parts.append(slug)
     return "_".join(parts) or "plan"
+
+
+def preflight(name: str, crs: str | None, origin: Sequence[float] | None, altitude_m: float | None) -> None:
+    """Check, before any solving, what an export of a plan with this ``crs`` and altitude will need."""
+    quoted = repr(name)
+    _converter({"crs": crs}, quoted, origin)
+    _positive(altitude_m, f"plan {quoted} has no altitude_m; give --altitude METRES (height above the launch point).",
+              "is not an altitude; give --altitude as a positive number of metres above the launch point.")

@@ -1,0 +1,88 @@
+"""No mission from a bad plan: `export` and `solve --export` refuse edited, empty or failing plans."""
+
+from __future__ import annotations
+
+import copy
+import json
+
+import pytest
+
+from conftest import INSTANCES, cli, cli_json
+from cppmodel.errors import PlanRejected
+from cppmodel.app.export import export_plan
+from cppmodel.plans.planfile import plan_checksum, verify_plan, with_checksum
+
+CAY = INSTANCES / "geo" / "sand_cay_lonlat.toml"
+
+
+@pytest.fixture(scope="module")
+def cay_plan() -> dict:
+    """A plan `cppmodel solve --json` wrote for the lon/lat cay."""
+    d, proc = cli_json("solve", CAY, "--method", "exact")
+    assert proc.returncode == 0, proc.stderr
+    return d
+
+
+def test_a_solved_plan_passes_and_exports(cay_plan, tmp_path):
+    """What solve writes verifies and becomes a mission."""
+    assert verify_plan(cay_plan) == []
+    assert export_plan(cay_plan, "kml", tmp_path)
+
+
+def _tampered(plan: dict, how: str) -> dict:
+    d = copy.deepcopy(plan)
+    u = next(x for x in d["uavs"] if x["route"])
+    if how == "row missing":
+        u["route"] = u["route"][:1] + u["route"][3:]
+        u["rows"], u["reversed"] = u["rows"][1:], u["reversed"][1:]
+    elif how == "row twice":
+        u["route"] = u["route"][:3] + u["route"][1:3] + u["route"][3:]
+        u["rows"], u["reversed"] = u["rows"][:1] + u["rows"], u["reversed"][:1] + u["reversed"]
+    elif how == "waypoint moved 500 m":
+        u["route"][1] = [u["route"][1][0] + 0.0046, u["route"][1][1]]  # ~500 m east at 10 deg N
+    elif how == "status infeasible":
+        d["status"] = "infeasible"
+    elif how == "point far away":
+        u["route"][1] = [1e15, 1e15]
+    elif how == "no checksum":
+        d.pop("plan_sha256")
+    return d
+
+
+@pytest.mark.parametrize("how", ["row missing", "row twice", "waypoint moved 500 m", "status infeasible",
+                                 "point far away", "no checksum"])
+def test_tampered_plans_are_refused(cay_plan, tmp_path, how):
+    """Each kind of bad plan is refused, with the reason, and no file is written."""
+    bad = _tampered(cay_plan, how)
+    assert verify_plan(bad)
+    with pytest.raises(PlanRejected, match="cannot become a mission"):
+        export_plan(bad, "qgc", tmp_path)
+    assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.parametrize("how", ["row missing", "row twice", "waypoint moved 500 m"])
+def test_a_recomputed_checksum_does_not_fool_the_checker(cay_plan, how):
+    """Even with its checksum recomputed, an inconsistent plan fails the independent checker."""
+    bad = with_checksum(_tampered(cay_plan, how))
+    assert bad["plan_sha256"] == plan_checksum(bad)
+    assert verify_plan(bad)
+
+
+def test_cli_export_exits_1_and_writes_nothing(cay_plan, tmp_path):
+    """`cppmodel export` of an edited plan: exit 1, one sentence, no file."""
+    path = tmp_path / "plan.json"
+    path.write_text(json.dumps(_tampered(cay_plan, "waypoint moved 500 m")))
+    out = tmp_path / "out"
+    proc = cli("export", path, "--format", "qgc", "--out", out)
+    assert proc.returncode == 1, proc.stderr
+    assert "changed after cppmodel wrote it" in proc.stderr and "Traceback" not in proc.stderr
+    assert not out.exists() or list(out.iterdir()) == []
+
+
+def test_cli_export_of_a_solved_plan_works(cay_plan, tmp_path):
+    """The plan solve wrote exports in every format."""
+    path = tmp_path / "plan.json"
+    path.write_text(json.dumps(cay_plan))
+    for fmt in ("qgc", "wpl", "kml", "geojson"):
+        proc = cli("export", path, "--format", fmt, "--out", tmp_path / "out")
+        assert proc.returncode == 0, proc.stderr
