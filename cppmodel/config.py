@@ -15,6 +15,10 @@ A config is a TOML file; every key is optional (defaults below and in
     target_rule = "footprint" # or "paper"; overrides the instance's options.target_rule
     max_targets_per_uav = 3
 
+    [limits]
+    max_rows = 20000         # refuse, in milliseconds, an area that would give more rows
+    max_dense_mb = 2048      # refuse a method whose R x R matrices would need more
+
     [exact] / [milp] / [aco] / [gd] / ...   # one table per method: `cppmodel methods`
 
 This module reads the solver and the targets-first settings and keeps every other
@@ -44,6 +48,19 @@ class SolverConfig:
 
 
 @dataclass(frozen=True)
+class Limits:
+    """The ``[limits]`` table: absurd sizes are refused in milliseconds, before any allocation."""
+
+    max_rows: int = 20_000
+    max_dense_mb: int = 2048
+
+    def __post_init__(self) -> None:
+        for name in ("max_rows", "max_dense_mb"):
+            if getattr(self, name) < 1:
+                raise ValueError(name, "must be at least 1")
+
+
+@dataclass(frozen=True)
 class Config:
     """Everything a solve may be configured with.
 
@@ -56,6 +73,7 @@ class Config:
     max_targets_per_uav: int | None = 3
     sections: dict = field(default_factory=dict)
     path: str = "<defaults>"
+    limits: Limits = field(default_factory=Limits)
 
     def section(self, name: str) -> Table:
         """The table of one method, for messages naming this file."""
@@ -70,7 +88,7 @@ class Config:
 
 def parse_config(data: dict, path: str = "<config>", sections: tuple[str, ...] = ()) -> Config:
     """Validate the dict form of a config file; ``sections`` are the methods' table names."""
-    t = Table(data, path, label="config key").only({"solver", "priority", *sections})
+    t = Table(data, path, label="config key").only({"solver", "priority", "limits", *sections})
     for key in data:
         if not isinstance(data[key], dict):
             raise t.fail(key, f"must be a table [{key}]")
@@ -89,8 +107,9 @@ def parse_config(data: dict, path: str = "<config>", sections: tuple[str, ...] =
     pr.only(("target_rule", "max_targets_per_uav"))
     rule = pr.string("target_rule", None, choices=TARGET_RULES)
     mtu = pr.integer("max_targets_per_uav", required=False, default=3)
-    rest = {k: dict(v) for k, v in data.items() if k not in ("solver", "priority")}
-    return Config(solver, rule, mtu, rest, path)
+    limits = (t.sub("limits") or Table({}, path, "limits.", "config key")).dataclass(Limits)
+    rest = {k: dict(v) for k, v in data.items() if k not in ("solver", "priority", "limits")}
+    return Config(solver, rule, mtu, rest, path, limits)
 
 
 def read_config(path: str | Path | None, sections: tuple[str, ...] = ()) -> Config:

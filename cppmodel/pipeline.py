@@ -12,6 +12,7 @@ from __future__ import annotations
 from dataclasses import dataclass, replace
 
 from cppmodel.area.geometry import Sweep, generate_rows
+from cppmodel.area.limits import check_dense, check_size
 from cppmodel.area.model import Instance, Row
 from cppmodel.budget import Budget
 from cppmodel.config import Config
@@ -60,7 +61,11 @@ def run(inst: Instance, method: str, cfg: Config | None = None, *, seed: int = 0
     """
     cfg = cfg or Config()
     m = registry.get(method)
-    sweep = sweep or generate_rows(inst)
+    if sweep is None:
+        check_size(inst, cfg.limits.max_rows)
+        sweep = generate_rows(inst)
+    if m.dense:
+        check_dense(len(sweep.rows), inst.fleet.uavs, method, cfg.limits.max_dense_mb)
     graph = graph_of(inst, sweep.rows)
     rule = target_rule(inst, cfg)
     prio = priority_rows(inst, sweep.rows, rule, cfg.max_targets_per_uav)

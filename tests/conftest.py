@@ -229,6 +229,16 @@ def cli(*args, cwd=None, timeout=120) -> subprocess.CompletedProcess:
                           cwd=cwd or ROOT, timeout=timeout)
 
 
+def assert_one_line_error(proc, name):
+    """Exit status 2, stdout empty, exactly one line on stderr naming ``name``, no traceback."""
+    assert proc.returncode == 2, (proc.returncode, proc.stderr)
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1, proc.stderr
+    assert name in lines[0]
+    assert "Traceback" not in proc.stderr + proc.stdout
+    assert proc.stdout == ""
+
+
 def _not_json(token: str):
     raise AssertionError(f"stdout holds {token}, which is not JSON (RFC 8259)")
 

@@ -39,7 +39,11 @@ def _print_json(obj) -> None:
 def cmd_rows(args) -> int:
     from cppmodel.area.geometry import area_polygon, covered_fraction, generate_rows
 
+    from cppmodel.area.limits import check_size
+    from cppmodel.config import Limits
+
     inst = _load(args)
+    check_size(inst, Limits().max_rows)
     s = generate_rows(inst)
     rows = [{"start": a, "end": b, **({"label": r.label} if r.label else {})}
             for r, (a, b) in ((r, inst.to_output([r.start, r.end])) for r in s.rows)]
@@ -150,8 +154,13 @@ def cmd_dat(args) -> int:
         from cppmodel.app.io import check_output_file
 
         check_output_file(args.output, "-o")
+    from cppmodel.area.limits import check_dense, check_size
+
+    cfg = load_config(args.config)
     inst = _load(args)
+    check_size(inst, cfg.limits.max_rows)
     rows = generate_rows(inst).rows
+    check_dense(len(rows), inst.fleet.uavs, f"dat --model {args.model}", cfg.limits.max_dense_mb)
     graph = graph_of(inst, rows)
     if args.model == "priority":
         from cppmodel.methods.priority import decomposition_data
@@ -159,7 +168,6 @@ def cmd_dat(args) -> int:
         from cppmodel.pipeline import target_rule
         from cppmodel.plans.targets import priority_rows
 
-        cfg = load_config(args.config)
         prio = priority_rows(inst, rows, target_rule(inst, cfg), cfg.max_targets_per_uav)
         data, _ = decomposition_data(graph, prio, params_for(get("priority"), cfg).max_rows)
         text = dat_text(data, f"cppmodel decomposition data for models/priority.py: {inst.name}")

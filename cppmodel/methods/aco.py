@@ -193,6 +193,6 @@ def _solve(problem: Problem, params: AcoParams, budget: Budget, seed: int) -> Pl
 
 
 ACO = Method("aco", "heuristic", "the paper's ACO baseline: MAX-MIN ant system with an optimal split (seeded)",
-             _solve, AcoParams, "aco", stochastic=True)
+             _solve, AcoParams, "aco", stochastic=True, dense=True)
 ACO_PRIORITY = Method("aco-priority", "heuristic", "aco with targets first", _solve, AcoParams, "aco",
-                      targets="need", stochastic=True)
+                      targets="need", stochastic=True, dense=True)

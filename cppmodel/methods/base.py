@@ -89,6 +89,8 @@ class Method:
         Whether the seed changes the result.
     uses_solver : bool
         Whether it runs the configured MILP solver (checked before any work).
+    dense : bool
+        Whether it holds (M, N, N) matrices (refused above ``[limits] max_dense_mb``).
     """
 
     name: str
@@ -100,6 +102,7 @@ class Method:
     targets: str = "ignore"
     stochastic: bool = False
     uses_solver: bool = False
+    dense: bool = False
 
     def __post_init__(self) -> None:
         if self.kind not in KINDS or self.targets not in TARGETS:

@@ -274,6 +274,6 @@ def _solve(problem: Problem, params: GdParams, budget: Budget, seed: int) -> Pla
 
 
 GD = Method("gd", "heuristic", "the paper's GD baseline, read as greedy construction + descent (seeded restarts)",
-            _solve, GdParams, "gd", stochastic=True)
+            _solve, GdParams, "gd", stochastic=True, dense=True)
 GD_PRIORITY = Method("gd-priority", "heuristic", "gd with targets first", _solve, GdParams, "gd",
-                     targets="need", stochastic=True)
+                     targets="need", stochastic=True, dense=True)

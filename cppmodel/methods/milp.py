@@ -156,4 +156,4 @@ def _solve(problem: Problem, params: MilpParams, budget: Budget, seed: int) -> P
 
 
 METHOD = Method("milp", "milp", "a Pyomo model file (models/coverage.py as printed, or your edit) with the "
-                "configured solver", _solve, MilpParams, "milp", uses_solver=True)
+                "configured solver", _solve, MilpParams, "milp", uses_solver=True, dense=True)

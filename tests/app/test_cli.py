@@ -10,7 +10,7 @@ from concurrent.futures import ThreadPoolExecutor
 import numpy as np
 import pytest
 
-from conftest import (DATA, INSTANCES, PRINTED, SPEED_M_PER_MIN, cli, cli_json, eq3_delay,
+from conftest import (DATA, assert_one_line_error, INSTANCES, PRINTED, SPEED_M_PER_MIN, cli, cli_json, eq3_delay,
                       route_length)
 
 BAD_INSTANCES = sorted(p.name for p in DATA.glob("bad_*.toml") if "config" not in p.name) + ["no_such_file.toml"]
@@ -25,16 +25,6 @@ RUNS = [(INSTANCES / f"{isl}.toml", m, o, method)
         for isl in ("jinghong", "hongxiu") for m, o in ((2, 1), (3, 2)) for method in ("priority", "priority-exact")]
 RUNS += [(PRINTED / f"{isl}_printed.toml", m, o, "exact")
          for isl in ("jinghong", "hongxiu") for m, o in ((2, 1), (3, 2))]
-
-
-def assert_one_line_error(proc, name):
-    """Exit status 2, stdout empty, exactly one line on stderr naming ``name``, no traceback."""
-    assert proc.returncode == 2, (proc.returncode, proc.stderr)
-    lines = proc.stderr.strip().splitlines()
-    assert len(lines) == 1, proc.stderr
-    assert name in lines[0]
-    assert "Traceback" not in proc.stderr + proc.stdout
-    assert proc.stdout == ""
 
 
 @pytest.fixture(scope="module")

@@ -1,0 +1,97 @@
+"""Guard rails before expensive work: output paths, export needs, contradictory inputs, absurd sizes."""
+
+from __future__ import annotations
+
+import pytest
+
+from conftest import DATA, INSTANCES, assert_one_line_error, cli, instance_dict
+from cppmodel.area.reader import parse_instance
+from cppmodel.errors import InputError
+
+TINY = DATA / "tiny_rows3.toml"
+UNWRITABLE = "/proc/cppmodel-no-such-dir/out"  # /proc takes no new files, even for root
+
+
+@pytest.mark.parametrize("args, phrase", [
+    (["solve", TINY, "--out", TINY], "a file of that name exists"),
+    (["solve", TINY, "--out", UNWRITABLE], "cannot write"),
+    (["dat", TINY, "-o", DATA], "is a folder"),
+    (["dat", TINY, "-o", UNWRITABLE + ".dat"], "cannot write"),
+    (["reproduce", "--out", TINY], "a file of that name exists"),
+])
+def test_bad_output_paths_exit_2_before_work(args, phrase):
+    """A file as output folder, a folder as output file, an unwritable place: exit 2, one line."""
+    assert_one_line_error(cli(*args), phrase)
+
+
+def test_export_of_a_metric_plan_is_checked_before_solving(tmp_path):
+    """solve --export on a metric area without altitude: exit 2 naming --altitude, and no plan files."""
+    proc = cli("solve", TINY, "--export", "qgc", "--origin", "114.5,10.4", "--out", tmp_path / "o")
+    assert_one_line_error(proc, "--altitude")
+    assert not (tmp_path / "o").exists()
+    proc = cli("solve", TINY, "--export", "qgc", "--out", tmp_path / "o")
+    assert_one_line_error(proc, "--origin")
+
+
+def test_solve_export_with_altitude(tmp_path):
+    """With --altitude and --origin a metric plan exports, named as `cppmodel export` names it."""
+    proc = cli("solve", TINY, "--export", "kml", "--origin", "114.5,10.4", "--altitude", "90", "--out", tmp_path)
+    assert proc.returncode == 0, proc.stderr
+    assert [p.name for p in tmp_path.glob("*.kml")] == ["tiny-rows3_exact.kml"] or list(tmp_path.glob("*_exact.kml"))
+
+
+def test_rows_with_an_area_is_an_error():
+    """[[rows]] beside [area]: which one counts would be a guess, so it is an error."""
+    d = instance_dict(rows=[{"start": [0, 0], "end": [100, 0]}])
+    with pytest.raises(InputError, match="rows' and \\[area\\] are both given"):
+        parse_instance(d, "x.toml")
+
+
+def test_footprint_contradicting_eq1_is_an_error():
+    """footprint_m and sensor width / focal length / altitude that disagree: an error naming both."""
+    d = instance_dict(sensor={"footprint_m": 200.0, "sensor_width_mm": 13.2, "focal_length_mm": 8.8,
+                              "altitude_m": 160.0})
+    with pytest.raises(InputError, match="contradicts eq 1"):
+        parse_instance(d, "x.toml")
+    d["sensor"]["footprint_m"] = 240.0  # what eq 1 gives: fine
+    assert parse_instance(d, "x.toml").sensor.footprint_m == pytest.approx(240.0)
+
+
+@pytest.mark.parametrize("sensor", [{"footprint_m": 0.001, "overlap": 0.2}, {"footprint_m": 50.0, "overlap": 0.999999}])
+def test_absurd_row_counts_are_refused_at_once(tmp_path, sensor):
+    """A footprint or overlap that would give millions of rows: exit 2 at once, naming the keys."""
+    import json
+
+    d = instance_dict(sensor=sensor)
+    path = tmp_path / "absurd.toml"
+    path.write_text("\n".join([f"launch = {json.dumps(d['launch'])}", "[area]",
+                               f"polygon = {json.dumps(d['area']['polygon'])}", "[sensor]",
+                               *(f"{k} = {v}" for k, v in sensor.items()), "[fleet]",
+                               "uavs = 2", "speed_m_per_s = 12.5"]))
+    for command in ("rows", "solve"):
+        assert_one_line_error(cli(command, path, timeout=20), "max_rows")
+
+
+def test_huge_area_is_refused_at_once(tmp_path):
+    """An area 1e12 m wide: refused in one sentence, not computed for minutes."""
+    path = tmp_path / "wide.toml"
+    path.write_text("launch = [0, 0]\n[area]\npolygon = [[0, 0], [1e12, 0], [1e12, 1e12], [0, 1e12]]\n"
+                    "[sensor]\nfootprint_m = 100\n[fleet]\nuavs = 2\nspeed_m_per_s = 12.5\n")
+    assert_one_line_error(cli("solve", path, "--method", "fast" if False else "serpentine", timeout=20), "max_rows")
+
+
+def test_dense_methods_refuse_large_graphs():
+    """gd on 3,000 rows would hold gigabytes of matrices: refused with the estimate, before allocating."""
+    from cppmodel.area.limits import check_dense
+
+    with pytest.raises(InputError, match="max_dense_mb"):
+        check_dense(3000, 10, "gd", 2048)
+    check_dense(100, 10, "gd", 2048)  # 100 rows: a few MB
+
+
+def test_swap_without_endurance_is_an_error():
+    """battery_swap_min means sorties, which need max_flight_time_min."""
+    d = instance_dict()
+    d["fleet"]["battery_swap_min"] = 5.0
+    with pytest.raises(InputError, match="battery_swap_min' needs max_flight_time_min"):
+        parse_instance(d, "x.toml")
