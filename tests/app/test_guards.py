@@ -37,7 +37,7 @@ def test_solve_export_with_altitude(tmp_path):
     """With --altitude and --origin a metric plan exports, named as `cppmodel export` names it."""
     proc = cli("solve", TINY, "--export", "kml", "--origin", "114.5,10.4", "--altitude", "90", "--out", tmp_path)
     assert proc.returncode == 0, proc.stderr
-    assert [p.name for p in tmp_path.glob("*.kml")] == ["tiny-rows3_exact.kml"] or list(tmp_path.glob("*_exact.kml"))
+    assert [p.name for p in tmp_path.glob("*.kml")] == ["tiny-three-rows_exact.kml"]  # the slug of docs/export.md
 
 
 def test_rows_with_an_area_is_an_error():
@@ -77,7 +77,7 @@ def test_huge_area_is_refused_at_once(tmp_path):
     path = tmp_path / "wide.toml"
     path.write_text("launch = [0, 0]\n[area]\npolygon = [[0, 0], [1e12, 0], [1e12, 1e12], [0, 1e12]]\n"
                     "[sensor]\nfootprint_m = 100\n[fleet]\nuavs = 2\nspeed_m_per_s = 12.5\n")
-    assert_one_line_error(cli("solve", path, "--method", "fast" if False else "serpentine", timeout=20), "max_rows")
+    assert_one_line_error(cli("solve", path, "--method", "serpentine", timeout=20), "max_rows")
 
 
 def test_dense_methods_refuse_large_graphs():
