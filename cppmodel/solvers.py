@@ -20,7 +20,7 @@ import time
 from dataclasses import dataclass
 
 from cppmodel.config import SolverConfig
-from cppmodel.errors import SolverUnavailable
+from cppmodel.errors import InputError, SolverUnavailable
 
 # time-limit option names of common solvers on Pyomo's legacy interface
 _TIME_LIMIT_OPTION = {"cbc": "sec", "glpk": "tmlim", "gurobi": "TimeLimit", "gurobi_direct": "TimeLimit",
@@ -109,10 +109,20 @@ def _solve_highs(m, cfg: SolverConfig, warm_start: bool) -> SolveResult:
     opt.highs_options = {"threads": cfg.threads, **cfg.options}
     t0 = time.perf_counter()
     try:
-        res = opt.solve(m)
+        opt.set_instance(m)
+        interrupted = _interruptible(opt._solver_model)
+        quiet = logging.getLogger("pyomo.contrib.appsi.solvers.highs")
+        level = quiet.level
+        quiet.setLevel(logging.ERROR)  # after Ctrl-C it warns of an "unhandled status kInterrupt"
+        try:
+            res = opt.solve(m)
+        finally:
+            quiet.setLevel(level)
     except Exception as exc:  # noqa: BLE001 - solver errors become an outcome, not a crash
         return SolveResult("no_solution", None, None, None, time.perf_counter() - t0, None,
                            f"HiGHS failed: {exc}")
+    if interrupted["hit"]:
+        raise KeyboardInterrupt  # the user stopped it: exit 130, nothing written
     secs = time.perf_counter() - t0
     obj, bound = res.best_feasible_objective, res.best_objective_bound
     if bound is not None and not math.isfinite(bound):
@@ -134,6 +144,51 @@ def _solve_highs(m, cfg: SolverConfig, warm_start: bool) -> SolveResult:
         return SolveResult(_status(tc == TC.optimal, gap), obj, bound, gap, secs, nodes, str(tc.name))
     return SolveResult("no_solution", None, bound, None, secs, nodes,
                        f"no incumbent ({tc.name}) within {cfg.time_limit_s:g} s")
+
+
+def _interruptible(sm) -> dict:
+    """Let Ctrl-C stop HiGHS within a moment: its run() in a thread, the main thread waiting.
+
+    HiGHS's own run() holds the interpreter for the whole solve, so a Ctrl-C is only seen
+    when it ends (up to the time limit). Here the main thread waits in 0.1 s steps, and on
+    Ctrl-C asks HiGHS to stop (``cancelSolve``, honoured at its next interrupt callback,
+    which Pyomo's interface registers); the caller then raises KeyboardInterrupt.
+    """
+    state = {"hit": False}
+
+    def run():
+        sm.startSolve()
+        while True:
+            try:
+                done, status = sm.wait(0.1)
+                if done:
+                    return status
+            except KeyboardInterrupt:
+                state["hit"] = True
+                sm.cancelSolve()
+
+    sm.run = run
+    return state
+
+
+def check_options(cfg: SolverConfig, path: str = "<config>") -> None:
+    """Refuse, before any model is built, a HiGHS option name or value HiGHS does not take."""
+    if cfg.name != "highs" or not cfg.options:
+        return
+    import highspy
+    from pyomo.common.tee import capture_output
+
+    with capture_output(capture_fd=True):  # HiGHS prints its banner on stdout when made
+        h = highspy.Highs()
+        h.setOptionValue("output_flag", False)
+    for name, value in cfg.options.items():
+        status, _ = h.getOptionType(name)
+        if status != highspy.HighsStatus.kOk:
+            raise InputError(f"{path}: config key 'solver.options.{name}' is not a HiGHS option; see HiGHS's "
+                             "documentation for option names (e.g. presolve, mip_rel_gap, mip_heuristic_effort).")
+        if h.setOptionValue(name, value) != highspy.HighsStatus.kOk:
+            raise InputError(f"{path}: config key 'solver.options.{name}' = {value!r} is not a value HiGHS "
+                             f"takes for {name}.")
 
 
 def _solve_legacy(m, cfg: SolverConfig) -> SolveResult:

@@ -133,6 +133,7 @@ def main(argv: list[str] | None = None) -> int:
         print(f"cppmodel: internal error, a plan failed the checker: {exc}", file=sys.stderr)
         return 3
     except KeyboardInterrupt:
+        print("cppmodel: interrupted (Ctrl-C).", file=sys.stderr)
         return 130
     except BrokenPipeError:  # e.g. piped into head
         sys.stderr.close()
