@@ -37,18 +37,29 @@ class Budget:
         if self.iterations is not None and self.iterations < 1:
             raise InputError(f"iterations must be a positive integer, got {self.iterations}.")
 
-    def start(self) -> "Clock":
-        """A clock running from now against this budget."""
-        return Clock(self)
+    def start(self, progress=None) -> "Clock":
+        """A clock running from now against this budget (``progress`` gets a line now and then)."""
+        return Clock(self, progress)
 
 
 class Clock:
     """Elapsed time against a :class:`Budget`; remembers whether the wall limit stopped the work."""
 
-    def __init__(self, budget: Budget) -> None:
+    def __init__(self, budget: Budget, progress=None, every_s: float = 2.0) -> None:
         self.budget = budget
         self.t0 = time.perf_counter()
         self.hit = False
+        self.progress, self.every_s = progress, every_s
+        self._last = self.t0
+
+    def report(self, line) -> None:
+        """Pass ``line()`` to the progress callback, at most once every ``every_s`` seconds."""
+        if self.progress is None:
+            return
+        now = time.perf_counter()
+        if now - self._last >= self.every_s:
+            self._last = now
+            self.progress(line())
 
     @property
     def elapsed(self) -> float:

@@ -173,6 +173,7 @@ def solve_aco(graph: Graph, *, instance: str = "", prio: PriorityRows | None = N
             _deposit(tau, tau_own, best[1], best[2], 1.0 / best[0])
             np.clip(tau, tau_max / (4 * R), tau_max, out=tau)
             np.clip(tau_own, tau_max / (4 * R), tau_max, out=tau_own)
+        clock.report(lambda: f"aco: iteration {it}, best makespan {best[0]:.4f} min, {clock.elapsed:.0f} s")
         if clock.expired():
             break
     stats = {"iterations": it, "evaluations": evaluations, "seed": seed, "ants": p.ants, "wall_limit_hit": clock.hit}
@@ -189,7 +190,7 @@ def solve_aco(graph: Graph, *, instance: str = "", prio: PriorityRows | None = N
 
 def _solve(problem: Problem, params: AcoParams, budget: Budget, seed: int) -> Plan:
     return solve_aco(problem.graph, instance=problem.name, prio=problem.prio, params=params, seed=seed,
-                     clock=budget.start())
+                     clock=budget.start(problem.progress))
 
 
 ACO = Method("aco", "heuristic", "the paper's ACO baseline: MAX-MIN ant system with an optimal split (seeded)",

@@ -253,6 +253,7 @@ def solve_gd(graph: Graph, *, instance: str = "", prio: PriorityRows | None = No
             break
         restarts += 1
         found = search.descend(*start, params.max_iterations, clock)
+        clock.report(lambda: f"gd: restart {restart + 1}, {search.moves} moves, {clock.elapsed:.0f} s")
         if best is None or better(found[2], best[2]):
             best = found
     stats = {"iterations": search.moves, "evaluations": search.evaluations,
@@ -270,7 +271,7 @@ def solve_gd(graph: Graph, *, instance: str = "", prio: PriorityRows | None = No
 
 def _solve(problem: Problem, params: GdParams, budget: Budget, seed: int) -> Plan:
     return solve_gd(problem.graph, instance=problem.name, prio=problem.prio, params=params, seed=seed,
-                    clock=budget.start())
+                    clock=budget.start(problem.progress))
 
 
 GD = Method("gd", "heuristic", "the paper's GD baseline, read as greedy construction + descent (seeded restarts)",
