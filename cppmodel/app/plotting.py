@@ -54,7 +54,8 @@ def plot_plan(run: Run, ax=None, title: str | None = None):
     ax.set_xlabel("x (m)")
     ax.set_ylabel("y (m)")
     ax.set_title(title or f"{inst.name}: {plan.method}, makespan {plan.makespan_min:.3f} min")
-    ax.legend(fontsize=7, loc="best")
+    # beside the map, never over it: a legend inside hides rows and routes
+    ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.02, 1.0), borderaxespad=0.0, frameon=False)
     return ax
 
 
@@ -100,8 +101,10 @@ def plot_ce(ce: pd.DataFrame, methods=("aco", "gd"), axes=None):
         ax.set_title(isl, fontsize=9)
         ax.set_xlabel("operators / UAVs")
     axes[0].set_ylabel("CE (%)   > 0: the decomposition is faster")
-    handles, labels = axes[0].get_legend_handles_labels()
-    fig.legend(handles, labels, loc="upper right", fontsize=8)
+    handles, labels = next(((h, lab) for h, lab in (a.get_legend_handles_labels() for a in axes) if h), ([], []))
     fig.suptitle("Coverage efficiency CE = (T_x - T_0) / T_0 of the decomposition (Fig. 12)", fontsize=10)
-    fig.tight_layout(rect=(0, 0, 0.9, 0.95))
+    fig.tight_layout(rect=(0, 0.08, 1, 0.95))
+    # one legend for every panel, centred just below them
+    fig.legend(handles, labels, loc="lower center", ncol=max(1, len(labels)), fontsize=8, frameon=False,
+               bbox_to_anchor=(0.5, 0.0))
     return fig
