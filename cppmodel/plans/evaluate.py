@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import math
 
-from cppmodel.plans.checker import leg_minutes, plan_problems, route_rows
+from cppmodel.plans.checker import leg_minutes, plan_problems, route_rows, sorties_of
 from cppmodel.errors import InputError
 from cppmodel.area.geometry import generate_rows
 from cppmodel.area.model import Instance
@@ -55,16 +55,23 @@ def evaluate(inst: Instance, data: dict, *, operators: int | None = None, tolera
         if math.dist(pts[-1], launch) > tolerance_m:
             pts.append(launch)
             notes.append(f"UAV {k}'s route is taken to fly back to the launch point")
-        v = speeds[min(k, len(speeds)) - 1] * 60.0
-        flight = sum(leg_minutes(a, b, v, graph.wind) for a, b in zip(pts, pts[1:]))
-        delay = graph.delay(k)
-        seq, _ = route_rows(graph, pts[1:-1], tolerance_m)
-        routes.append(UavRoute(k, tuple(r for r, _ in seq), tuple(rv for _, rv in seq), tuple(pts),
-                               delay, flight, flight + delay))
+        routes.append(_timed(k, pts, graph, speeds[min(k, len(speeds)) - 1] * 60.0, tolerance_m))
     makespan = max(u.time_min for u in routes)
     plan = Plan(inst.name, "evaluate", "feasible", makespan, None, None, 0.0, tuple(routes))
     problems = plan_problems(plan, graph, tol_m=tolerance_m)
     return {"instance": inst.name, "operators": o, "makespan_min": makespan, "valid": not problems,
             "problems": problems, "notes": notes,
             "uavs": [{"uav": u.uav, "launch_delay_min": u.launch_delay_min, "flight_min": u.flight_min,
-                      "time_min": u.time_min, "rows": list(u.rows), "reversed": list(u.reversed)} for u in routes]}
+                      "time_min": u.time_min, "rows": list(u.rows), "reversed": list(u.reversed),
+                      "sorties": list(u.sorties)} for u in routes]}
+
+
+def _timed(k: int, pts: list, graph, v: float, tol_m: float) -> UavRoute:
+    """UAV k's route timed by eq 3: its sorties' flights, a battery swap per landing, the delay."""
+    sorties = sorties_of(pts, graph.launch, tol_m)
+    flights = [sum(leg_minutes(a, b, v, graph.wind) for a, b in zip(s, s[1:])) for s in sorties]
+    seq = [x for s in sorties for x in route_rows(graph, s[1:-1], tol_m)[0]]
+    delay = graph.delay(k)
+    swaps = (graph.battery_swap_min or 0.0) * (len(sorties) - 1)
+    return UavRoute(k, tuple(r for r, _ in seq), tuple(rv for _, rv in seq), tuple(pts), delay, sum(flights),
+                    sum(flights) + delay + swaps, tuple(flights) if len(flights) > 1 else ())

@@ -101,9 +101,11 @@ def _rebuild(d: dict):
     graph = build_graph(local([d["launch"]])[0], rows, speeds_m_per_s=speeds,
                         setup_time_min=float(d["setup_time_min"]), operators=int(d["operators"]),
                         max_flight_time_min=d.get("max_flight_time_min"),
-                        wind_m_per_s=tuple(d.get("wind_m_per_s") or (0.0, 0.0)))
+                        wind_m_per_s=tuple(d.get("wind_m_per_s") or (0.0, 0.0)),
+                        battery_swap_min=d.get("battery_swap_min"))
     routes = tuple(UavRoute(int(u["uav"]), tuple(u["rows"]), tuple(u["reversed"]), tuple(local(u["route"])),
-                            float(u["launch_delay_min"]), float(u["flight_min"]), float(u["time_min"]))
+                            float(u["launch_delay_min"]), float(u["flight_min"]), float(u["time_min"]),
+                            tuple(float(f) for f in u.get("sorties") or ()))
                    for u in uavs)
     plan = Plan(str(d.get("instance")), str(d.get("method")), d["status"], float(d["makespan_min"]),
                 None, None, 0.0, routes)

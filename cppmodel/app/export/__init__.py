@@ -13,7 +13,7 @@ from pathlib import Path
 from cppmodel.app import io as cio
 from cppmodel.app.export.maps import colour, geojson, kml, plot_geojson
 from cppmodel.app.export.mission import Mission
-from cppmodel.app.export.waypoints import FIRMWARE_TYPES, qgc, wpl
+from cppmodel.app.export.waypoints import FIRMWARE_TYPES, missions, qgc, wpl
 from cppmodel.errors import InputError, PlanRejected
 from cppmodel.plans.planfile import verify_plan
 
@@ -49,7 +49,8 @@ def export_plan(plan: dict, fmt: str, out_dir, *, origin: tuple[float, float] | 
     Returns
     -------
     list of pathlib.Path
-        The files written: one per UAV that flies for ``qgc``/``wpl``, else one.
+        The files written: one per UAV that flies (and per sortie, when it lands between
+        sorties) for ``qgc``/``wpl``, else one.
 
     Raises
     ------
@@ -71,9 +72,9 @@ def export_plan(plan: dict, fmt: str, out_dir, *, origin: tuple[float, float] | 
     m = Mission(plan, origin, altitude_m, plan_name)
     out = Path(out_dir)
     if fmt == "qgc":
-        return [cio.write_json(out / f"{m.stem}_uav{u['uav']}.plan", qgc(m, u, firmware)) for u in m.uavs]
+        return [cio.write_json(out / f"{m.stem}_{sfx}.plan", qgc(m, u, firmware)) for sfx, u in missions(m)]
     if fmt == "wpl":
-        return [cio.write_text(out / f"{m.stem}_uav{u['uav']}.waypoints", wpl(m, u)) for u in m.uavs]
+        return [cio.write_text(out / f"{m.stem}_{sfx}.waypoints", wpl(m, u)) for sfx, u in missions(m)]
     if fmt == "kml":
         return [cio.write_text(out / f"{m.stem}.kml", kml(m))]
     return [cio.write_json(out / f"{m.stem}.geojson", geojson(m))]

@@ -10,6 +10,28 @@ CMD_WAYPOINT, CMD_RTL, CMD_TAKEOFF = 16, 20, 22  # MAV_CMD_NAV_*
 FRAME_GLOBAL, FRAME_MISSION, FRAME_RELATIVE_ALT = 0, 2, 3  # MAV_FRAME_*
 
 
+def missions(m: Mission) -> list[tuple[str, dict]]:
+    """One ground-station mission per UAV and sortie: (file suffix, the UAV dict with that sortie's points).
+
+    A UAV that lands for a battery swap flies several missions, each from take-off to
+    return-to-launch; their files are ``..._uav2_sortie1``, ``..._uav2_sortie2``.
+    """
+    out = []
+    for u in m.uavs:
+        pts, parts, cur = u["lonlat"], [], [u["lonlat"][0]]
+        for p in pts[1:]:
+            cur.append(p)
+            if max(abs(p[0] - m.launch[0]), abs(p[1] - m.launch[1])) < 1e-9 and len(cur) > 2:
+                parts.append(cur)
+                cur = [p]
+        if len(cur) > 1:
+            parts.append(cur)
+        for j, part in enumerate(parts, start=1):
+            suffix = f"uav{u['uav']}" + (f"_sortie{j}" if len(parts) > 1 else "")
+            out.append((suffix, {**u, "lonlat": part}))
+    return out
+
+
 def _qgc_item(seq: int, command: int, lonlat: Point, alt: float) -> dict:
     """A QGroundControl SimpleItem at a position, altitude relative to home (yaw unchanged)."""
     return {"AMSLAltAboveTerrain": None, "Altitude": alt, "AltitudeMode": 1, "autoContinue": True,
