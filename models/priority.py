@@ -17,6 +17,10 @@ from cppmodel.methods.priority; this model chooses the regions, gives each to a 
 picks the join way, min-max over the UAVs with eq 3's launch delays. The min(., .) is
 linearised by the binary choice of o inside w[b, k, o].
 
+``BK`` lists the (region, UAV) pairs the data offers (all of them by default). cppmodel's
+solve passes only UAVs that can matter and pairs that can beat an incumbent makespan:
+the same optimum with fewer variables; ``cppmodel dat --model priority`` writes them all.
+
 Run it as it stands:  pyomo solve models/priority.py DATA.dat --solver=highs
 (``cppmodel dat INSTANCE --model priority`` writes DATA.dat).
 """
@@ -32,6 +36,8 @@ model.K = pyo.Set(doc="UAVs, in launch order")
 model.B = pyo.Set(doc="candidate regions: blocks of adjacent rows")
 model.R = pyo.Set(doc="rows")
 model.W = pyo.Set(initialize=[1, 2], doc="ways of joining G_q and G_v+1: 1 = G_q first, 2 = G_v+1 first")
+model.BK = pyo.Set(dimen=2, within=model.B * model.K, initialize=lambda m: [(b, k) for b in m.B for k in m.K],
+                   doc="candidate (region, UAV) pairs: all of them unless the data lists fewer")
 
 model.covers = pyo.Param(model.B, model.R, within=pyo.Binary, default=0, doc="region b holds row r")
 model.d = pyo.Param(model.K, within=pyo.NonNegativeReals, doc="launch delay t_s ceil(k/O) of UAV k (min)")
@@ -46,15 +52,20 @@ model.T_link = pyo.Param(model.B, model.K, model.W, within=pyo.NonNegativeReals,
 model.T_flight = pyo.Param(within=pyo.Any, default=math.inf, doc="flight-time limit per UAV (min), inf: none")
 
 # ---------------------------------------------------------------- variables
-model.w = pyo.Var(model.B, model.K, model.W, within=pyo.Binary, doc="UAV k covers region b, joined by way w")
+model.w = pyo.Var(model.BK, model.W, within=pyo.Binary, doc="UAV k covers region b, joined by way w")
 model.T_k = pyo.Var(model.K, within=pyo.NonNegativeReals, doc="time of UAV k (min)")
 model.T = pyo.Var(within=pyo.NonNegativeReals, doc="T_sz of the plan: max_k T_k (min)")
+
+
+def regions_of(m, k):
+    """The candidate regions of UAV k."""
+    return [b for b in m.B if (b, k) in m.BK]
 
 
 def flight(m, k):
     """UAV k's flight: eqs 10-11 summed over the region and way it is given."""
     return sum((m.T_chain[b, k] + m.T_Gq[b, k, o] + m.T_Gv1[b, k, o] + m.T_link[b, k, o]) * m.w[b, k, o]
-               for b in m.B for o in m.W)
+               for b in regions_of(m, k) for o in m.W)
 
 
 # ---------------------------------------------------------------- objective
@@ -63,7 +74,7 @@ model.makespan = pyo.Objective(expr=model.T, sense=pyo.minimize, doc="min max_k 
 
 # ---------------------------------------------------------------- constraints
 def eq10_11_time_rule(m, k):
-    return m.T_k[k] == flight(m, k) + m.d[k] * sum(m.w[b, k, o] for b in m.B for o in m.W)
+    return m.T_k[k] == flight(m, k) + m.d[k] * sum(m.w[b, k, o] for b in regions_of(m, k) for o in m.W)
 
 
 model.eq10_11_time = pyo.Constraint(model.K, rule=eq10_11_time_rule,
@@ -78,7 +89,8 @@ model.minmax = pyo.Constraint(model.K, rule=minmax_rule, doc="T >= T_k (linearis
 
 
 def decomposition_rule(m, r):
-    return sum(m.covers[b, r] * m.w[b, k, o] for b in m.B for k in m.K for o in m.W) == 1
+    terms = [m.w[b, k, o] for (b, k) in m.BK if m.covers[b, r] for o in m.W]
+    return sum(terms) == 1 if terms else pyo.Constraint.Infeasible  # no region may hold row r
 
 
 model.decomposition = pyo.Constraint(model.R, rule=decomposition_rule,
@@ -86,7 +98,7 @@ model.decomposition = pyo.Constraint(model.R, rule=decomposition_rule,
 
 
 def one_region_per_uav_rule(m, k):
-    return sum(m.w[b, k, o] for b in m.B for o in m.W) <= 1
+    return sum(m.w[b, k, o] for b in regions_of(m, k) for o in m.W) <= 1
 
 
 model.one_region_per_uav = pyo.Constraint(model.K, rule=one_region_per_uav_rule,

@@ -12,7 +12,8 @@ this space, with dominance only, so the value they return is the optimum of the 
 1. Held-Karp over oriented rows: for every row set S and every last oriented row, the
    shortest flight from the launch point covering S; closing the route back to node 1
    gives ``tour_k(S)``, the best flight of UAV k over S (one table per distinct speed
-   matrix ``C/V^k``). A flight-time limit makes ``tour_k(S)`` infinite where exceeded.
+   matrix ``C/V^k``; :mod:`cppmodel.routing.tours`). A flight-time limit makes
+   ``tour_k(S)`` infinite where exceeded.
 2. Min-max partition over UAVs in launch order: ``g_k(S) = min over T ⊆ S of
    max(g_{k-1}(S minus T), tour_k(T) + d_k)``, with ``d_k = t_s ceil(k/O)`` when T is not
    empty and 0 otherwise (eq 3), ``g_0(empty) = 0``. ``g_M(all rows)`` is the optimum.
@@ -20,8 +21,22 @@ this space, with dominance only, so the value they return is the optimum of the 
 Targets first (``priority-exact``) changes stage 1 only: a UAV owning target rows flies
 them first, in priority order and from their entry ends, then the rest of its set.
 
-Cost: stage 1 is O(2^R R^2), stage 2 O(M 3^R); 12 rows and 4 UAVs take well under a
-second with numpy, and ``max_rows`` (default 14) guards memory.
+How it is kept small (none of it changes the value):
+- stage 2 runs in chunks of low bits (:mod:`cppmodel.routing.partition`), so memory is
+  O(M 2^R) and not 48 bytes x 3^R; the last UAV needs only the full set (O(2^R));
+- an incumbent -- the best split of the rows into contiguous blocks, UAVs in launch
+  order, priced with the same tours -- prunes every entry and pair above its value;
+- UAVs that cannot fly any row set within the incumbent (a long launch delay) are left
+  out, and of interchangeable UAVs (same delay and speeds) at most R are kept;
+- with targets, Held-Karp runs over the rows without targets only (after the prefix of
+  target rows nothing else is forced), 2^(R-T) sets per table.
+
+Rows go, among optimal plans, to the earliest UAVs that fly them no later: no plan shows
+a row waiting for a late launch while an earlier UAV of the same kind idles.
+
+Cost: stage 1 is O(2^R R^2), stage 2 O(M 3^R) at worst; 16 rows and 4 UAVs took 1-2 s
+and 72 MB (whole process) here, 18 rows about 3 s and 200 MB. ``max_rows`` (default 16) and ``max_memory_mb`` guard it,
+with the estimate of :func:`memory_mb` checked before anything is allocated.
 """
 
 from __future__ import annotations
@@ -34,88 +49,19 @@ import numpy as np
 from cppmodel.budget import Budget
 from cppmodel.graph import Graph
 from cppmodel.methods.base import Method, Problem, param
-from cppmodel.routing.heldkarp import HeldKarp
+from cppmodel.routing.partition import DEFAULT_LOW_BITS, partition
+from cppmodel.routing.tours import Tours, speed_classes
 from cppmodel.plans.plan import Plan, make_plan, no_plan
 from cppmodel.plans.targets import PriorityRows
 
 INF = np.inf
 
 
-def _speed_classes(graph: Graph) -> list[int]:
-    """For each UAV, the index of the first UAV with the same times (the same airspeed)."""
-    return [graph.speed_class(k) for k in range(graph.uavs)]
-
-
-class _Tours:
-    """``tour_k(S)`` for every UAV k and row set S, and the sequence behind each."""
-
-    def __init__(self, graph: Graph, prio: PriorityRows | None) -> None:
-        self.graph, self.prio = graph, prio
-        R = graph.n_rows
-        self.cls = _speed_classes(graph)
-        self.hk: dict[tuple[int, int], HeldKarp] = {}
-        self.tour: dict[int, np.ndarray] = {}
-        for c in sorted(set(self.cls)):
-            t = np.asarray(graph.times[c])
-            base = self._hk(c, 0)
-            if prio is None or not prio.rows:
-                self.tour[c] = base.tour.copy()
-                continue
-            tour = np.full(1 << R, INF)
-            tmask = sum(1 << r for r in prio.rows)
-            free = np.array([m for m in range(1 << R) if m & tmask == 0])
-            for sub in range(1 << len(prio.rows)):
-                chosen = [i for i in range(len(prio.rows)) if sub >> i & 1]
-                if prio.max_per_uav is not None and sum(prio.counts[i] for i in chosen) > prio.max_per_uav:
-                    continue
-                pmask = sum(1 << prio.rows[i] for i in chosen)
-                if not chosen:
-                    tour[free] = base.tour[free]
-                    continue
-                pre, node = self._prefix(t, chosen)
-                hk = self._hk(c, node)
-                tour[free | pmask] = pre + hk.tour[free]
-            self.tour[c] = tour
-
-    def _hk(self, c: int, start: int) -> HeldKarp:
-        if (c, start) not in self.hk:
-            self.hk[c, start] = HeldKarp(np.asarray(self.graph.times[c]), self.graph.n_rows, start)
-        return self.hk[c, start]
-
-    def _prefix(self, t: np.ndarray, chosen: list[int]) -> tuple[float, int]:
-        """Flight from the launch point through the chosen target rows, and where it ends."""
-        nodes = self.graph.node_path([(self.prio.rows[i], self.prio.reversed[i]) for i in chosen])
-        return float(sum(t[i, j] for i, j in zip(nodes, nodes[1:]))), nodes[-1]
-
-    def sequence(self, k: int, mask: int) -> list[tuple[int, bool]]:
-        """UAV k's (0-based) best sequence over ``mask``, target rows first."""
-        c = self.cls[k]
-        prio = self.prio
-        if prio is None or not prio.rows:
-            return self._hk(c, 0).sequence(mask)
-        chosen = [i for i, r in enumerate(prio.rows) if mask >> r & 1]
-        head = [(prio.rows[i], prio.reversed[i]) for i in chosen]
-        rest = mask & ~sum(1 << prio.rows[i] for i in chosen)
-        start = self._prefix(np.asarray(self.graph.times[c]), chosen)[1] if chosen else 0
-        return head + self._hk(c, start).sequence(rest)
-
-
-def _submask_pairs(R: int) -> tuple[np.ndarray, np.ndarray]:
-    """All pairs (S, T) with T a subset of S, as two arrays (3^R of them)."""
-    S = np.zeros(1, dtype=np.int64)
-    T = np.zeros(1, dtype=np.int64)
-    for b in range(R):
-        bit = 1 << b
-        S = np.concatenate([S, S | bit, S | bit])
-        T = np.concatenate([T, T, T | bit])
-    return S, T
-
-
 @dataclass(frozen=True)
 class ExactParams:
     """The ``[exact]`` table: guards on the DP's size."""
 
-    max_rows: int = param(14, "largest row count the DP takes (memory grows as 3^R)")
+    max_rows: int = param(16, "largest row count the DP takes (time grows as 3^R, memory as 2^R R)")
     max_memory_mb: int = param(4096, "refuse, before allocating, a DP that would need more")
 
     def __post_init__(self) -> None:
@@ -123,113 +69,206 @@ class ExactParams:
             raise ValueError("max_rows" if self.max_rows < 1 else "max_memory_mb", "must be at least 1")
 
 
-def memory_mb(n_rows: int, n_classes: int = 1) -> float:
-    """The DP's peak memory estimate: Held-Karp tables plus the 3^R submask pairs."""
-    hk = (1 << n_rows) * 2 * max(n_rows, 1) * 8 * 2 * n_classes
-    return (hk + 3 ** n_rows * 48) / 2 ** 20
+def memory_mb(n_rows: int, n_classes: int = 1, n_uavs: int = 1, n_starts: int = 1,
+              n_free: int | None = None) -> float:
+    """The DP's peak memory estimate (MB), Python itself not included.
+
+    Held-Karp keeps one table of 2^F x 2F floats per speed class and start node, over the
+    F rows without targets (targets first adds one start per target row), and a
+    temporary of the same size while it is built; the partition keeps, per UAV in it, its
+    costs and one layer (2^R floats each), plus one chunk of low pairs
+    (:mod:`cppmodel.routing.partition`, about 40 bytes x 3^l).
+    """
+    R = min(max(n_rows, 1), 200)                 # beyond, the number only grows: no overflow
+    F = R if n_free is None else min(max(n_free, 1), 200)
+    hk = 2.0 ** F * 2 * F * 8 * (n_classes * n_starts + 1)
+    layers = 2.0 ** R * 8 * (2 * max(n_uavs, 1) + 4 * n_classes)
+    chunk = 3.0 ** min(R, DEFAULT_LOW_BITS) * 40
+    return (hk + layers + chunk) / 2 ** 20
 
 
-def too_big(graph: Graph, params: ExactParams) -> str | None:
+def _fleet_bound(graph: Graph) -> int:
+    """How many UAVs can matter, known before any table: those launched before one UAV could finish.
+
+    UAV 1 flying every row boustrophedon is a plan; a UAV whose delay alone reaches its
+    time flies nothing in an optimum. Without that plan (flight limit) every UAV counts.
+    """
+    R, M = graph.n_rows, graph.uavs
+    seq = [(r, bool(r % 2)) for r in range(R)]
+    flight = graph.flight(0, seq)
+    lim = graph.max_flight_time_min
+    if lim is not None and flight > lim:
+        return M
+    z = flight + graph.delay(1)
+    return sum(1 for k in range(1, M + 1) if graph.delay(k) < z) or 1
+
+
+def seconds_estimate(n_rows: int, n_tables: int = 1, n_uavs: int = 2) -> float:
+    """The DP's time without pruning (s), from measurements on one core of a 2-core machine.
+
+    Held-Karp took 0.2 s per table at 16 rows (it grows as 2^R R^2), one full partition
+    layer 0.12 s (as 3^R); M UAVs need M - 2 layers. Pruning by the incumbent usually
+    saves a good part of the layers; two shared cores vary up to 3x.
+    """
+    R = min(max(n_rows, 1), 200)
+    hk = 0.2 * n_tables * 2.0 ** (R - 16) * R * R / 256
+    layers = 0.12 * max(n_uavs - 2, 0) * 3.0 ** (R - 16)
+    return hk + layers
+
+
+def _amount(x: float) -> str:
+    """A count for a sentence: grouped digits, or two significant ones when huge."""
+    return f"{x:,.0f}" if x < 1e7 else f"{x:.1e}"
+
+
+def too_big(graph: Graph, params: ExactParams, prio: PriorityRows | None = None) -> str | None:
     """Why the DP must not run on ``graph`` (one sentence), or None when it fits."""
     R = graph.n_rows
-    need = memory_mb(R, len(set(_speed_classes(graph))))
+    classes = len(set(speed_classes(graph)))
+    starts = 1 + (len(prio.rows) if prio is not None else 0)
+    free = R - (len(set(prio.rows)) if prio is not None else 0)
+    uavs = min(graph.uavs, _fleet_bound(graph))
+    need = memory_mb(R, classes, uavs, starts, free)
     if R > params.max_rows:
-        return (f"{R} rows exceed the exact method's max_rows = {params.max_rows} (its memory grows as 3^R: "
-                f"about {need:,.0f} MB here); use --method fast or auto, or raise [exact] max_rows and max_memory_mb.")
+        secs = seconds_estimate(R, classes * starts, uavs)
+        return (f"{R} rows exceed the exact method's max_rows = {params.max_rows} (its time grows as 3^R: "
+                f"about {_amount(secs)} s and {_amount(need)} MB here); use --method fast or auto, "
+                f"or raise [exact] max_rows.")
     if need > params.max_memory_mb:
-        return (f"the exact method would need about {need:,.0f} MB for {R} rows, more than [exact] "
+        return (f"the exact method would need about {_amount(need)} MB for {R} rows, more than [exact] "
                 f"max_memory_mb = {params.max_memory_mb}; use --method fast or auto.")
     return None
 
 
 def solve_exact(graph: Graph, *, instance: str = "", prio: PriorityRows | None = None,
-                max_rows: int = 14, method: str | None = None,
-                params: ExactParams | None = None) -> Plan:
-    """The proven optimum of eqs 3-9 (plus targets first when ``prio`` is given)."""
+                max_rows: int = 16, method: str | None = None,
+                params: ExactParams | None = None, low_bits: int = DEFAULT_LOW_BITS,
+                prune: bool = True) -> Plan:
+    """The proven optimum of eqs 3-9 (plus targets first when ``prio`` is given).
+
+    ``low_bits`` and ``prune`` change how the partition is computed, never its value
+    (tests force tiny chunks and no pruning to check that).
+    """
     t0 = time.perf_counter()
     method = method or ("priority-exact" if prio else "exact")
     params = params or ExactParams(max_rows=max_rows)
-    why = too_big(graph, params)
+    why = too_big(graph, params, prio)
     if why:
         return no_plan(instance=instance, method=method, status="no_solution", message=why,
                        solve_seconds=time.perf_counter() - t0)
-    tours = _Tours(graph, prio)
-    cost = _costs(graph, tours)
-    gs = _partition(graph.n_rows, cost)
-    best = float(gs[-1][-1])
+    tours = Tours(graph, prio)
+    z = _block_incumbent(graph, tours) if prune else INF
+    kept = _useful_uavs(graph, tours, z)
+    best, part = partition([_cost(graph, tours, k) for k in kept], z, low_bits)
     if not np.isfinite(best):
         return no_plan(instance=instance, method=method, status="infeasible",
-                       message=_why_infeasible(graph, tours, cost, prio),
+                       message=_why_infeasible(graph, tours, prio),
                        solve_seconds=time.perf_counter() - t0)
-    masks = _used_first(graph, tours.cls, _reconstruct(graph.n_rows, gs, cost))
+    masks = [0] * graph.uavs
+    for k, m in zip(kept, part):
+        masks[k] = m
+    masks = _used_first(graph, tours, masks)
     seqs = [tours.sequence(k, masks[k]) for k in range(graph.uavs)]
     R = graph.n_rows
     return make_plan(graph, seqs, instance=instance, method=method, status="optimal",
                      bound_min=best, solve_seconds=time.perf_counter() - t0, solver="dp",
-                     stats={"states": 3 ** R * graph.uavs + (1 << R) * 2 * R})
+                     stats={"states": 3 ** R * max(len(kept) - 2, 0) + (1 << R) * 2 * R,
+                            "uavs_in_dp": len(kept), "incumbent": float(z)})
 
 
-def _costs(graph: Graph, tours: _Tours) -> list[np.ndarray]:
-    """Per UAV: eq 3's T_k of flying each row set (inf over the flight limit, 0 when empty)."""
-    lim, cost = graph.max_flight_time_min, []
-    for k in range(graph.uavs):
-        tour = tours.tour[tours.cls[k]]
-        c = tour + graph.delay(k + 1)
-        if lim is not None:
-            c = np.where(tour > lim + 1e-9, INF, c)
-        c[0] = 0.0
-        cost.append(c)
-    return cost
+def _cost(graph: Graph, tours: Tours, k: int, masks: np.ndarray | None = None) -> np.ndarray:
+    """Eq 3's T_k of UAV k (0-based) flying each row set (inf over the flight limit, 0 when empty).
 
-
-def _partition(R: int, cost: list[np.ndarray]) -> list[np.ndarray]:
-    """Stage 2: ``g_k(S)`` for k = 0..M (the last entry's full set is the optimum)."""
-    S, T = _submask_pairs(R)
-    g_prev = np.full(1 << R, INF)
-    g_prev[0] = 0.0
-    gs = [g_prev]
-    for c in cost:
-        vals = np.maximum(g_prev[S ^ T], c[T])
-        g = np.full(1 << R, INF)
-        np.minimum.at(g, S, vals)
-        gs.append(g)
-        g_prev = g
-    return gs
-
-
-def _reconstruct(R: int, gs: list[np.ndarray], cost: list[np.ndarray]) -> list[int]:
-    """Each UAV's row set of an optimal partition, last UAV first."""
-    M = len(cost)
-    masks, rest = [0] * M, (1 << R) - 1
-    for k in range(M, 0, -1):
-        target, sub = gs[k][rest], rest
-        while max(gs[k - 1][rest ^ sub], cost[k - 1][sub]) > target + 1e-12:
-            if sub == 0:
-                raise AssertionError("partition reconstruction failed")
-            sub = (sub - 1) & rest
-        masks[k - 1] = sub
-        rest ^= sub
-    return masks
-
-
-def _used_first(graph: Graph, cls: list[int], masks: list[int]) -> list[int]:
-    """Among interchangeable UAVs (same delay, same speeds), give the rows to the first ones.
-
-    They cost the same, so the optimum is unchanged; plans then never show UAV 3 idle
-    while UAV 4, launched in the same batch, flies.
+    ``masks`` picks some row sets (the default: all 2^R, indexed by mask).
     """
-    out = list(masks)
-    groups: dict[tuple[float, int], list[int]] = {}
+    tour = tours.tour[tours.cls[k]]
+    if masks is not None:
+        tour = tour[masks]
+    c = tour + graph.delay(k + 1)
+    lim = graph.max_flight_time_min
+    if lim is not None:
+        c = np.where(tour > lim + 1e-9, INF, c)
+    if masks is None:
+        c[0] = 0.0
+        return c
+    return np.where(masks == 0, 0.0, c)
+
+
+def _block_incumbent(graph: Graph, tours: Tours) -> float:
+    """A feasible plan's value in the DP's own arithmetic: contiguous blocks, UAVs in launch order.
+
+    The rows (in index order, then reversed) are cut into blocks of adjacent rows; UAV k
+    flies the k-th block by its best route. The best cut is a DP over cut points,
+    O(M R^2); its value is that of a partition the DP also considers, so it bounds the
+    optimum from above exactly, and :func:`cppmodel.routing.partition.partition` prunes with it.
+    """
+    R = graph.n_rows
+    best = INF
+    for order in (range(R), range(R - 1, -1, -1)):
+        pre = np.concatenate([[0], np.cumsum([1 << r for r in order])]).astype(np.int64)
+        blk = pre[None, :] ^ pre[:, None]              # blk[i, j]: rows i..j-1 of the order
+        below = np.tril(np.ones((R + 1, R + 1), dtype=bool), -1)
+        h = np.full(R + 1, INF)
+        h[0] = 0.0
+        for k in range(min(graph.uavs, R)):
+            C = np.where(below, INF, _cost(graph, tours, k, blk))
+            h = np.min(np.maximum(h[:, None], C), axis=0)
+        best = min(best, float(h[R]))
+    return best
+
+
+def _useful_uavs(graph: Graph, tours: Tours, z: float) -> list[int]:
+    """The UAVs (0-based) that can fly rows in a plan of value at most ``z``.
+
+    A UAV whose cheapest non-empty row set already costs more than ``z`` flies nothing
+    in an optimum; of interchangeable UAVs (same delay, same speeds) at most R are ever
+    used, and the first R of them are as good as any others.
+    """
+    R, lim = graph.n_rows, graph.max_flight_time_min
+    cheapest: dict[int, float] = {}
+    seen: dict[tuple[float, int], int] = {}
+    kept = []
     for k in range(graph.uavs):
-        groups.setdefault((graph.delay(k + 1), cls[k]), []).append(k)
-    for ks in groups.values():
-        used = [out[k] for k in ks if out[k]] + [0] * sum(1 for k in ks if not out[k])
-        for k, m in zip(ks, used):
-            out[k] = m
+        c = tours.cls[k]
+        if c not in cheapest:
+            t = tours.tour[c][1:]
+            t = t[t <= lim + 1e-9] if lim is not None else t
+            cheapest[c] = float(t.min()) if len(t) else INF
+        key = (graph.delay(k + 1), c)
+        if cheapest[c] + graph.delay(k + 1) > z or seen.get(key, 0) >= R:
+            continue
+        seen[key] = seen.get(key, 0) + 1
+        kept.append(k)
+    return kept or [0]
+
+
+def _used_first(graph: Graph, tours: Tours, masks: list[int]) -> list[int]:
+    """Give each used UAV's rows to an earlier idle UAV that flies them no later (eq 3 time).
+
+    No UAV's time grows, so the optimum is unchanged; plans then never show a row waiting
+    for a late launch while an earlier UAV of the same (or a faster) kind stays idle.
+    """
+    lim = graph.max_flight_time_min
+
+    def cost(k: int, m: int) -> float:
+        t = float(tours.tour[tours.cls[k]][m])
+        return INF if lim is not None and t > lim + 1e-9 else t + graph.delay(k + 1)
+
+    out = list(masks)
+    moved = True
+    while moved:
+        moved = False
+        idle = [k for k in range(graph.uavs) if not out[k]]
+        for j in (k for k in range(graph.uavs) if out[k]):
+            i = next((i for i in idle if i < j and cost(i, out[j]) <= cost(j, out[j])), None)
+            if i is not None:
+                out[i], out[j], moved = out[j], 0, True
+                break
     return out
 
 
-def _why_infeasible(graph: Graph, tours: _Tours, cost: list[np.ndarray], prio) -> str:
+def _why_infeasible(graph: Graph, tours: Tours, prio: PriorityRows | None) -> str:
+    """One sentence on why no plan exists (the flight limit or the target cap)."""
     lim = graph.max_flight_time_min
     if lim is not None:
         single = [min(tours.tour[c][1 << r] for c in set(tours.cls)) for r in range(graph.n_rows)]

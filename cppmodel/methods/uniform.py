@@ -7,6 +7,13 @@ route, and the blocks are given to the UAVs in the order that minimises the make
 (all orders are tried up to 7 UAVs; beyond, the longest block goes to the earliest
 launch). Targets are ignored: this is the paper's
 comparison without priority and without balancing by time.
+
+No block waits for a late launch while an earlier UAV at least as fast idles: among
+equal makespans the order search keeps the one with the smaller sum of times, which
+moving a block to such a UAV never increases, and the first such order in
+lexicographic order (the one on the earlier UAV); beyond 7 UAVs the blocks go to the
+first UAVs. Routes are priced once per speed class, so a fleet of 1,000 costs no more
+than one UAV per class.
 """
 
 from __future__ import annotations
@@ -20,6 +27,7 @@ import numpy as np
 from cppmodel.budget import Budget
 from cppmodel.graph import Graph
 from cppmodel.methods.base import Method, NoParams, Problem
+from cppmodel.methods.exact import speed_classes
 from cppmodel.plans.plan import Plan, make_plan, no_plan
 
 Seq = list[tuple[int, bool]]
@@ -66,7 +74,9 @@ def solve_uniform(graph: Graph, *, instance: str = "") -> Plan:
     t0 = time.perf_counter()
     blocks = uniform_blocks(graph.n_rows, graph.uavs)
     lim = graph.max_flight_time_min
-    tours = {(b, k): boustrophedon(graph, k, blk) for b, blk in enumerate(blocks) for k in range(graph.uavs)}
+    cls = speed_classes(graph)
+    by_class = {(b, c): boustrophedon(graph, c, blk) for b, blk in enumerate(blocks) for c in set(cls)}
+    tours = {(b, k): by_class[b, cls[k]] for b in range(len(blocks)) for k in range(graph.uavs)}
     best = None
     if math.perm(graph.uavs, len(blocks)) > MAX_ORDERS:
         orders = [_longest_first(graph, blocks, tours)]

@@ -31,6 +31,7 @@ import numpy as np
 
 from cppmodel.graph import Graph
 from cppmodel.area.model import Instance, Row, Target
+from cppmodel.plans.checker import leg_minutes
 from cppmodel.plans.plan import Plan, TargetReport
 
 
@@ -103,16 +104,32 @@ def target_reports(inst: Instance, rows: tuple[Row, ...], graph: Graph, plan: Pl
             if r not in u.rows:
                 continue
             uav = u.uav
-            tt = graph.times[u.uav - 1]
-            i = u.rows.index(r)
-            nodes = graph.node_path(list(zip(u.rows, u.reversed))[: i + 1])
-            clock = u.launch_delay_min + sum(tt[p, q] for p, q in zip(nodes[:-1], nodes[1:-1]))
-            a, b = nodes[-2], nodes[-1]
-            _, s = _seg_dist(t.position, graph.points[a], graph.points[b])
-            when = float(clock + s * tt[a, b])
+            when = _detection(graph, u, r, t.position)
             break
         out.append(TargetReport(t.name, t.priority, t.position, r, entry, uav, when, offset, seen))
     return tuple(out)
+
+
+def _detection(graph: Graph, u, r: int, position) -> float:
+    """When UAV ``u`` passes the point of row ``r`` nearest ``position``: walked along its route.
+
+    The route's own coordinates are walked leg by leg (ground speeds on demand, landings
+    for a battery swap counted), so sorties and wind are included and no dense matrix is built.
+    """
+    a, b = graph.row_nodes(r)
+    ends = {tuple(graph.points[a]), tuple(graph.points[b])}
+    v, launch = float(graph.airspeed[u.uav - 1]), graph.launch
+    clock = u.launch_delay_min
+    pts = list(u.route)
+    for j, (p, q) in enumerate(zip(pts, pts[1:])):
+        leg = leg_minutes(p, q, v, graph.wind)
+        if {tuple(p), tuple(q)} == ends:
+            _, s = _seg_dist(position, p, q)
+            return float(clock + s * leg)
+        clock += leg
+        if 0 < j + 1 < len(pts) - 1 and math.dist(q, launch) <= 1e-6:
+            clock += graph.battery_swap_min or 0.0  # landed between sorties
+    raise ValueError(f"row {r} is not on UAV {u.uav}'s route")
 
 
 def targets_first_ok(plan: Plan, prio: PriorityRows | None) -> list[str]:

@@ -29,7 +29,10 @@ def results(tmp_path_factory) -> Path:
 
 @pytest.mark.parametrize("name", ["tsz", "ce", "paper_vs_ours", "uav_times", "targets", "rows"])
 def test_same_numbers_as_before_the_registry(results, name):
-    """Every number reproduce writes equals what cppmodel 0.1.0 wrote for the same grid (timings aside)."""
+    """Every number reproduce writes equals the reference for the same grid (timings aside).
+
+    tsz, ce, paper_vs_ours and rows are cppmodel 0.1.0's (tests/data/README.md says why the
+    per-UAV tables were written again)."""
     before = pd.read_csv(DATA / "reproduce_reference" / f"{name}.csv")
     now = pd.read_csv(results / f"{name}.csv")
     timing = [c for c in before.columns if c.endswith("seconds")]
