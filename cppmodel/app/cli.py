@@ -1,4 +1,4 @@
-"""The ``cppmodel`` command line: rows, solve, evaluate, dat, export, methods, reproduce.
+"""The ``cppmodel`` command line: rows, solve, evaluate, dat, export, methods, reproduce, init, bench.
 
 Thin by design: this module names the flags; :mod:`cppmodel.app.commands` calls the
 library, prints a summary (or exactly one JSON object with ``--json``) and writes files
@@ -38,6 +38,11 @@ def build_parser() -> argparse.ArgumentParser:
     sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
     for add in (_rows, _solve, _evaluate, _dat, _export, _methods, _reproduce):
         add(sub)
+    from cppmodel.app.bench import add_bench_parser
+    from cppmodel.app.init import add_init_parser
+
+    add_init_parser(sub)
+    add_bench_parser(sub)
     return p
 
 

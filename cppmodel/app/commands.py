@@ -48,7 +48,7 @@ def cmd_rows(args) -> int:
     rows = [{"start": a, "end": b, **({"label": r.label} if r.label else {})}
             for r, (a, b) in ((r, inst.to_output([r.start, r.end])) for r in s.rows)]
     if args.json:
-        _print_json({**s.to_dict(), "rows": rows})
+        _print_json({**s.to_dict(), **s.choice(), "rows": rows})
         return 0
     print(f"{inst.name}  ({inst.path})")
     print(f"sweep angle {s.sweep_angle_deg:.4f} deg   h_min {s.h_min_m:.3f} m   N_l {s.n_rows}   "
@@ -116,6 +116,10 @@ def _write_solve_outputs(args, inst, result, d: dict, origin) -> None:
         out = Path(args.out)
         write_json(out / f"{stem}.json", d)
         write_csv(out / f"{stem}_turning_points.csv", turning_points(result))
+        if result.plan.has_routes:
+            from cppmodel.app.webmap import write_map
+
+            write_map(result, out / f"{stem}.html")  # readable offline: no tiles, scripts inlined
     if args.export and result.plan.has_routes:
         from cppmodel.app.export import export_plan
 

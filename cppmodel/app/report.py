@@ -42,6 +42,7 @@ def plan_dict(run: Run) -> dict:
         "launch": out([inst.launch])[0],
         "area": None if inst.polygon is None else {
             "polygon": out(inst.polygon), "holes": [out(h) for h in inst.holes]},
+        "sweep": run.sweep.choice(),
         "row_segments": [{"start": s, "end": e} for s, e in
                          (out([r.start, r.end]) for r in run.sweep.rows)],
         "target_rule": run.rule,

@@ -1,5 +1,14 @@
 """Coordinate reference systems: from an instance's CRS to metres and to lon/lat.
 
+Planning frame: a lon/lat (or any) instance is planned in a local azimuthal
+equidistant frame centred on its points (``+proj=aeqd``, WGS 84 ellipsoid,
+:func:`aeqd_crs_for`), where straight-line metres agree with the geodesic to better
+than 1e-5 relative for points within about 45 km of the centre, an area some 60 km
+across (measured: 2e-6 at 20 km, 8e-6 at 50 km corners; the scale error grows as
+``(rho / R)**2 / 6``). UTM grid metres, the frame before, are off by the
+zone's scale factor (0.9996 on the central meridian, up to 1.001 at its edges):
+0.054 % on the synthetic Spratly cay of instances/geo. An explicit ``local_crs`` still wins.
+
 Every transformer here is built with ``always_xy=True``, so points are always
 ``(x, y)`` pairs and geographic points are always ``(lon, lat)``, whatever axis
 order the CRS's own definition uses (EPSG:4326 officially says lat, lon).
@@ -27,6 +36,8 @@ Point = tuple[float, float]
 __all__ = [
     "WGS84",
     "Projector",
+    "aeqd_crs_for",
+    "frame_centre",
     "local_frame_lonlat",
     "parse_crs",
     "to_wgs84",
@@ -87,6 +98,42 @@ def utm_crs_for(lon: float, lat: float) -> str:
     return f"EPSG:{32600 + zone if lat >= 0 else 32700 + zone}"
 
 
+def aeqd_crs_for(lon: float, lat: float) -> str:
+    """Return the PROJ string of an azimuthal equidistant frame centred on a point.
+
+    Distances and bearings from the centre are exact on the WGS 84 ellipsoid; other
+    distances within a few tens of km agree with the geodesic to about 1e-6.
+
+    Parameters
+    ----------
+    lon, lat : float
+        The centre, degrees (WGS 84); rounded to 1e-7 degrees (1 cm) for a readable name.
+
+    Returns
+    -------
+    str
+        ``"+proj=aeqd +lat_0=.. +lon_0=.. +datum=WGS84 +units=m +no_defs"``.
+    """
+    _check_lonlat(lon, lat, "centre")
+    return f"+proj=aeqd +lat_0={lat:.7f} +lon_0={lon:.7f} +datum=WGS84 +units=m +no_defs"
+
+
+def frame_centre(lonlat: Sequence[Sequence[float]]) -> Point:
+    """The centre of the points' lon/lat bounding box (safe across the antimeridian).
+
+    Longitudes are unwrapped around their circular mean before the box is taken, so
+    points either side of 180 degrees have their centre near 180, not near 0.
+    """
+    lons = np.asarray([p[0] for p in lonlat], float)
+    lats = np.asarray([p[1] for p in lonlat], float)
+    r = np.radians(lons)
+    mean = math.degrees(math.atan2(np.sin(r).mean(), np.cos(r).mean()))
+    unwrapped = mean + (lons - mean + 180.0) % 360.0 - 180.0
+    lon = (unwrapped.min() + unwrapped.max()) / 2.0
+    lon = (lon + 180.0) % 360.0 - 180.0
+    return float(lon), float((lats.min() + lats.max()) / 2.0)
+
+
 def _transform(transformer: Transformer, points: Iterable[Sequence[float]], what: str) -> list[Point]:
     """Apply ``transformer`` to (x, y) points, refusing results that are not finite."""
     arr = np.asarray([(float(p[0]), float(p[1])) for p in points], dtype=float).reshape(-1, 2)
@@ -129,7 +176,8 @@ class Projector:
     local_crs : str, optional
         A projected CRS with metre axes used for distances. If omitted, ``crs``
         itself is used when it is metric; for a geographic ``crs`` build the
-        projector with :meth:`for_points`, which picks the UTM zone of the points.
+        projector with :meth:`for_points`, which centres an azimuthal equidistant
+        frame on the points.
 
     Raises
     ------
@@ -170,11 +218,12 @@ class Projector:
     def for_points(
         cls, crs: str, points: Iterable[Sequence[float]], local_crs: str | None = None
     ) -> Projector:
-        """Build a projector whose local CRS is the UTM zone of the points' centroid.
+        """Build a projector whose local CRS is an azimuthal equidistant frame on the points.
 
-        The points (in ``crs``) are converted to lon/lat first; the centroid is the
-        mean latitude and the circular mean longitude (safe across the antimeridian).
-        An explicit ``local_crs`` wins over the automatic choice.
+        The points (in ``crs``) are converted to lon/lat first; the frame is centred on
+        their lon/lat bounding box (:func:`frame_centre`), so ground distances within
+        the area are true to the geodesic (see the module docstring). An explicit
+        ``local_crs`` (for instance a UTM zone, :func:`utm_crs_for`) wins.
 
         Raises
         ------
@@ -187,10 +236,7 @@ class Projector:
                 raise InputError(
                     f"no points to choose a local crs from for crs {crs!r}; give local_crs explicitly."
                 )
-            lons = np.radians([p[0] for p in lonlat])
-            lon = math.degrees(math.atan2(np.sin(lons).mean(), np.cos(lons).mean()))
-            lat = float(np.mean([p[1] for p in lonlat]))
-            local_crs = utm_crs_for(max(-180.0, min(180.0, lon)), lat)
+            local_crs = aeqd_crs_for(*frame_centre(lonlat))
         return cls(crs, local_crs)
 
     def to_local(self, points: Iterable[Sequence[float]]) -> list[Point]:

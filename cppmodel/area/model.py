@@ -15,7 +15,7 @@ from cppmodel.errors import InputError
 
 Point = tuple[float, float]
 
-SWEEP_METHODS = ("calipers", "degrees")
+SWEEP_METHODS = ("auto", "calipers", "degrees", "rows", "length", "cells")  # cppmodel.area.sweeps
 TARGET_RULES = ("paper", "footprint")
 
 
@@ -120,7 +120,7 @@ class Instance:
     synthetic: bool = False
     crs: str | None = None
     projector: Any = field(default=None, compare=False, repr=False)
-    sweep: str = "calipers"
+    sweep: str = "auto"
     extend_rows: bool = False
     target_rule: str = "paper"
     wind: "Wind | None" = None

@@ -6,13 +6,17 @@ is allowed (through :class:`cppmodel.tables.Table`), so every command that reads
 instance exits with status 2 and no traceback.
 
 Coordinates: when an instance names a ``crs`` (lon/lat, or any CRS pyproj knows) the
-loader projects everything to a local metric frame for planning (``Instance`` then holds
-metres) and keeps a projector to bring every output back to the instance's own CRS.
+loader projects everything to a local metric frame for planning -- an azimuthal
+equidistant frame centred on the area unless ``local_crs`` names one -- (``Instance``
+then holds metres) and keeps a projector to bring every output back to the instance's
+own CRS. The area may come from a vector file (``[area] file``, :mod:`cppmodel.area.vector`),
+whose CRS is then the instance's unless the instance names another.
 """
 
 from __future__ import annotations
 
 import math
+import os
 from dataclasses import replace
 from pathlib import Path
 
@@ -44,7 +48,7 @@ def parse_instance(data: dict, path: str = "<instance>") -> Instance:
     launch = t.point(t.get("launch"), "launch")
     crs = t.string("crs", what='a string such as "EPSG:4326"')
     local_crs = t.string("local_crs", what='a string such as "EPSG:32649"')
-    polygon, holes = _area(t)
+    polygon, holes, crs = _area(t, path, crs)
     rows = _rows(t)
     if rows is not None and polygon is not None:
         raise t.fail("rows", "and [area] are both given: rows come from the area (with [sensor]) or are "
@@ -68,18 +72,54 @@ def parse_instance(data: dict, path: str = "<instance>") -> Instance:
     return inst
 
 
-def _area(t: Table) -> tuple[tuple | None, tuple]:
+def _area(t: Table, path: str, crs: str | None) -> tuple[tuple | None, tuple, str | None]:
+    """The area (shell, holes) and the instance's CRS: typed in, or read from ``[area] file``."""
     area = t.sub("area")
     if area is None:
-        return None, ()
-    area.only(("polygon", "holes"))
+        return None, (), crs
+    area.only(("polygon", "holes", "file", "layer", "feature"))
+    if "file" in area:
+        return _area_file(area, path, crs)
+    for key in ("layer", "feature"):
+        if key in area:
+            raise area.fail(key, "needs area.file (it chooses a layer or feature of a vector file)")
     if "polygon" not in area:
-        raise area.fail("polygon", "is missing")
+        raise area.fail("polygon", "is missing (give polygon = [[x, y], ...], or file = a GeoJSON/KML/GeoPackage file)")
     polygon = area.ring(area.get("polygon"), "polygon")
     hv = area.get("holes", [])
     if not isinstance(hv, list):
         raise area.fail("holes", "must be a list of rings [[[x, y], ...], ...]")
-    return polygon, tuple(area.ring(h, f"holes[{i}]") for i, h in enumerate(hv))
+    return polygon, tuple(area.ring(h, f"holes[{i}]") for i, h in enumerate(hv)), crs
+
+
+def _area_file(area: Table, path: str, crs: str | None) -> tuple[tuple, tuple, str | None]:
+    """``[area] file, layer, feature``: one polygon of a vector file, in the instance's CRS.
+
+    The file's CRS becomes the instance's ``crs`` unless the instance names one, into
+    which the area is then converted (launch and targets are given in ``crs``).
+    """
+    from cppmodel.area.vector import in_crs, read_area
+
+    for key in ("polygon", "holes"):
+        if key in area:
+            raise area.fail(key, "and area.file are both given: the area comes from the file or is typed in, not both")
+    name = area.string("file", what="a path to a GeoJSON, KML, GeoPackage or Shapefile file")
+    choice = {}
+    for key in ("layer", "feature"):
+        v = area.get(key)
+        if v is not None and (isinstance(v, bool) or not isinstance(v, (int, str)) or (isinstance(v, int) and v < 0)):
+            raise area.fail(key, f"must be an index from 0 or a name, got {v!r}")
+        choice[key] = v
+    file = Path(name) if Path(name).is_absolute() else Path(os.path.normpath(Path(path).parent / name))
+    if not file.is_file():
+        raise area.fail("file", f"names no file: {file} (a path relative to the instance file)")
+    try:
+        va = read_area(file, choice["layer"], choice["feature"])
+        if crs is not None:
+            va = in_crs(va, crs)
+    except InputError as exc:
+        raise InputError(f"{path}: {exc}") from None
+    return va.shell, va.holes, crs if crs is not None else va.crs
 
 
 def _sensor(t: Table) -> Sensor | None:
@@ -174,9 +214,9 @@ def _targets(t: Table) -> tuple[Target, ...]:
 def _options(t: Table) -> tuple[str, bool, str]:
     opts = t.sub("options")
     if opts is None:
-        return "calipers", False, "paper"
+        return "auto", False, "paper"
     opts.only(("sweep", "extend_rows", "target_rule"))
-    return (opts.string("sweep", "calipers", choices=SWEEP_METHODS), opts.boolean("extend_rows"),
+    return (opts.string("sweep", "auto", choices=SWEEP_METHODS), opts.boolean("extend_rows"),
             opts.string("target_rule", "paper", choices=TARGET_RULES))
 
 

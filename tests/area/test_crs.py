@@ -1,4 +1,10 @@
-"""Tests for cppmodel.area.crs: UTM zones, the Projector and the local metre frame."""
+"""Tests for cppmodel.area.crs: the planning frame (AEQD), UTM zones, the Projector, the local metre frame.
+
+Lon/lat instances are planned in an azimuthal equidistant frame centred on the area
+(ground distances true to the geodesic within 1e-5); UTM zones, the frame before, stay
+available as an explicit ``local_crs`` and are measured here as the comparison (0.054 %
+long on the synthetic cay).
+"""
 
 from __future__ import annotations
 
@@ -12,7 +18,8 @@ from pyproj.aoi import AreaOfInterest
 from pyproj.database import query_utm_crs_info
 
 from cppmodel.errors import InputError
-from cppmodel.area.crs import Projector, local_frame_lonlat, parse_crs, to_wgs84, utm_crs_for
+from cppmodel.area.crs import (Projector, aeqd_crs_for, frame_centre, local_frame_lonlat, parse_crs, to_wgs84,
+                               utm_crs_for)
 
 GEOD = Geod(ellps="WGS84")
 CAY = [(114.4800, 10.3700), (114.4830, 10.3712), (114.4815, 10.3735), (114.4790, 10.3721)]
@@ -54,28 +61,35 @@ def test_utm_crs_for_rejects_points_off_the_globe(lon, lat):
         utm_crs_for(lon, lat)
 
 
-def test_for_points_picks_the_utm_zone_of_the_centroid():
-    """for_points chooses the UTM zone of the points' centroid."""
-    assert Projector.for_points("EPSG:4326", CAY).local_crs == "EPSG:32650"
-    assert Projector.for_points("EPSG:4326", [(-3.71, 40.41), (-3.69, 40.39)]).local_crs == "EPSG:32630"
+def test_for_points_centres_an_aeqd_frame_on_the_points():
+    """for_points plans in an azimuthal equidistant frame centred on the points' lon/lat box."""
+    local = Projector.for_points("EPSG:4326", CAY).local_crs
+    assert local == aeqd_crs_for(114.4810, 10.37175)
+    assert local.startswith("+proj=aeqd +lat_0=10.3717500 +lon_0=114.4810000 ")
+    x, y = Projector.for_points("EPSG:4326", CAY).to_local([(114.4810, 10.37175)])[0]
+    assert abs(x) < 1e-6 and abs(y) < 1e-6  # the centre is (0, 0)
 
 
-def test_for_points_centroid_across_the_antimeridian():
-    """Points either side of 180 degrees pick zone 60 or 1, not a zone near Greenwich."""
-    local = Projector.for_points("EPSG:4326", [(179.9, -17.0), (-179.9, -17.1)]).local_crs
-    assert local in ("EPSG:32760", "EPSG:32701")
+def test_frame_centre_across_the_antimeridian():
+    """Points either side of 180 degrees are centred near 180, not near Greenwich."""
+    lon, lat = frame_centre([(179.9, -17.0), (-179.9, -17.1)])
+    assert abs(abs(lon) - 180.0) < 1e-9 and lat == pytest.approx(-17.05)
+    proj = Projector.for_points("EPSG:4326", [(179.9, -17.0), (-179.9, -17.1)])
+    (xa, _), (xb, _) = proj.to_local([(179.9, -17.0), (-179.9, -17.1)])
+    assert abs(xa - xb) < 25_000  # 0.2 degrees of longitude apart, not 359.8
 
 
 def test_for_points_converts_projected_points_to_lonlat_first():
-    """Points in a projected CRS are converted to lon/lat before the zone is chosen."""
+    """Points in a projected CRS are converted to lon/lat before the frame is centred."""
     utm49 = Transformer.from_crs("EPSG:4326", "EPSG:32649", always_xy=True)
     pts = [utm49.transform(lon, lat) for lon, lat in CAY]
-    assert Projector.for_points("EPSG:32649", pts).local_crs == "EPSG:32650"
+    assert Projector.for_points("EPSG:32649", pts).local_crs == aeqd_crs_for(114.4810, 10.37175)
 
 
 def test_explicit_local_crs_wins():
-    """A local_crs passed to for_points is used as it is."""
+    """A local_crs passed to for_points is used as it is (e.g. the UTM zone, utm_crs_for)."""
     assert Projector.for_points("EPSG:4326", CAY, local_crs="EPSG:32649").local_crs == "EPSG:32649"
+    assert Projector.for_points("EPSG:4326", CAY, local_crs=utm_crs_for(*CAY[0])).local_crs == "EPSG:32650"
 
 
 @settings(max_examples=60, deadline=None)
@@ -91,12 +105,42 @@ def test_projector_round_trip(lon, lat, offsets):
 
 @settings(max_examples=30, deadline=None)
 @given(lons, lats)
-def test_local_coordinates_are_metres(lon, lat):
-    """A local distance equals the geodesic distance to within the UTM scale error."""
+def test_local_coordinates_are_ground_metres(lon, lat):
+    """A local distance equals the geodesic distance (WGS 84) to 1e-7 on a small area."""
     a, b = (lon, lat), (lon + 0.003, lat + 0.002)
     (xa, ya), (xb, yb) = Projector.for_points("EPSG:4326", [a, b]).to_local([a, b])
     geodesic = GEOD.inv(a[0], a[1], b[0], b[1])[2]
-    assert math.hypot(xb - xa, yb - ya) == pytest.approx(geodesic, rel=2e-3)
+    assert math.hypot(xb - xa, yb - ya) == pytest.approx(geodesic, rel=1e-7)
+
+
+@settings(max_examples=15, deadline=None)
+@given(st.floats(-179, 179), st.floats(-75, 75), st.integers(0, 2**32 - 1))
+def test_aeqd_distances_within_1e5_over_60_km(lon, lat, seed):
+    """Every distance between points of an area 60 km across agrees with the geodesic within 0.001 %."""
+    import numpy as np
+
+    rng = np.random.default_rng(seed)
+    dlat = 30.0 / 111.0
+    dlon = dlat / math.cos(math.radians(lat))
+    pts = [(lon + x, lat + y) for x, y in zip(rng.uniform(-dlon, dlon, 12), rng.uniform(-dlat, dlat, 12))]
+    pts += [(lon - dlon, lat - dlat), (lon + dlon, lat + dlat), (lon - dlon, lat + dlat)]
+    xy = Projector.for_points("EPSG:4326", pts).to_local(pts)
+    for i in range(len(pts)):
+        for k in range(i + 1, len(pts)):
+            g = GEOD.inv(*pts[i], *pts[k])[2]
+            assert math.dist(xy[i], xy[k]) == pytest.approx(g, rel=1e-5)
+
+
+def test_utm_comparison_on_the_cay():
+    """The documented comparison: UTM grid metres are 0.054 % long on the cay, AEQD metres 1e-9."""
+    a, b = (114.4770, 10.3690), (114.4850, 10.3685)
+    g = GEOD.inv(*a, *b)[2]
+    errors = {}
+    for local in (None, "EPSG:32650"):
+        (xa, ya), (xb, yb) = Projector.for_points("EPSG:4326", CAY, local_crs=local).to_local([a, b])
+        errors[local] = math.hypot(xb - xa, yb - ya) / g - 1.0
+    assert errors["EPSG:32650"] == pytest.approx(5.4e-4, abs=0.2e-4)
+    assert abs(errors[None]) < 1e-8
 
 
 def test_to_lonlat_inverts_to_local():
@@ -117,9 +161,12 @@ def test_metric_instance_crs_is_its_own_local_crs():
 
 
 def test_axis_order_is_lon_lat():
-    """EPSG:4326 points are read as (lon, lat): a swapped point would land elsewhere."""
+    """EPSG:4326 points are read as (lon, lat): the cay lies within a km of the frame's centre."""
     proj = Projector.for_points("EPSG:4326", CAY)
     x, y = proj.to_local([CAY[0]])[0]
+    assert -300 < x < -100 and -300 < y < -100  # 114.4800 E is west of the centre, 10.3700 N south
+    utm = Projector.for_points("EPSG:4326", CAY, local_crs="EPSG:32650")
+    x, y = utm.to_local([CAY[0]])[0]
     assert 100_000 < x < 900_000 and 1_100_000 < y < 1_200_000  # UTM easting/northing at 10.37 N
 
 

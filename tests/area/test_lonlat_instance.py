@@ -1,4 +1,9 @@
-"""A lon/lat instance end to end: plan in UTM, report in lon/lat, export all four formats."""
+"""A lon/lat instance end to end: plan in a local AEQD frame, report in lon/lat, export all four formats.
+
+Times are true ground distances: every UAV's flight minutes x speed equals the geodesic
+(WGS 84) length of its lon/lat route within 0.001 %. Before, in UTM grid metres, they were
+0.054 % long on this cay (kept below as the documented comparison).
+"""
 
 from __future__ import annotations
 
@@ -33,26 +38,49 @@ def solved(tmp_path_factory):
     return plan, out / "export"
 
 
-def test_plan_is_in_lonlat_and_times_are_metric(solved):
-    """Routes come back in lon/lat near the cay; times recomputed on the sphere match the plan."""
+def geodesic_m(route) -> float:
+    """The WGS 84 geodesic length of a lon/lat route."""
+    from pyproj import Geod
+
+    geod = Geod(ellps="WGS84")
+    return sum(geod.inv(a, b, c, d)[2] for (a, b), (c, d) in zip(route, route[1:]))
+
+
+def test_plan_is_in_lonlat_and_times_are_ground_metres(solved):
+    """Routes come back in lon/lat near the cay; times recomputed on the ellipsoid match the plan."""
     plan, _ = solved
-    assert plan["crs"] == "EPSG:4326" and plan["local_crs"] == "EPSG:32650"
+    assert plan["crs"] == "EPSG:4326" and plan["local_crs"].startswith("+proj=aeqd +lat_0=10.37")
     for u in plan["uavs"]:
         for lon, lat in u["route"]:
             assert 114.47 < lon < 114.49 and 10.36 < lat < 10.38
-    # haversine length / speed + delay = reported time (to the UTM scale error, here ~0.13 %)
-    R = 6371008.8
     for k, u in enumerate(plan["uavs"], start=1):
         if not u["route"]:
             continue
-        d = 0.0
-        for (a, b), (c, e) in zip(u["route"], u["route"][1:]):
-            p1, p2, dl = math.radians(b), math.radians(e), math.radians(c - a)
-            h = math.sin((p2 - p1) / 2) ** 2 + math.cos(p1) * math.cos(p2) * math.sin(dl / 2) ** 2
-            d += 2 * R * math.asin(math.sqrt(h))
-        flight = d / (12.5 * 60)
-        assert u["flight_min"] == pytest.approx(flight, rel=2e-3)  # UTM scale error off the central meridian
+        flight = geodesic_m(u["route"]) / (12.5 * 60)
+        assert u["flight_min"] == pytest.approx(flight, rel=1e-5)  # 0.001 %: the AEQD frame's ground metres
         assert u["launch_delay_min"] == pytest.approx(2.0 * k)  # one operator
+
+
+@pytest.mark.parametrize("local_crs, rel_error", [(None, 1e-5), ("EPSG:32650", 2e-3)])
+def test_exact_plan_flight_times_are_geodesic(local_crs, rel_error):
+    """Every UAV's flight minutes x speed = its route's geodesic length: within 0.001 % in the
+    default AEQD frame; UTM zone 50 (the old frame, given explicitly) is 0.054 % long."""
+    from cppmodel.app.report import plan_dict
+    from cppmodel.area.reader import parse_instance
+    from cppmodel.pipeline import run
+    from cppmodel.tables import read_toml
+
+    data = read_toml(CAY)
+    if local_crs:
+        data["local_crs"] = local_crs
+    d = plan_dict(run(parse_instance(data, str(CAY)), "exact"))
+    errors = []
+    for u in d["uavs"]:
+        if u["route"]:
+            errors.append(u["flight_min"] * 60 * u["speed_m_per_s"] / geodesic_m(u["route"]) - 1.0)
+    assert errors and max(abs(e) for e in errors) < rel_error
+    if local_crs:  # the documented comparison: UTM grid metres are long by the zone's scale
+        assert min(errors) > 4e-4
 
 
 def test_exports_carry_the_plan_waypoints(solved):

@@ -1,0 +1,293 @@
+"""Campaigns on Dask: a LocalCluster run, resume, a killed worker, a timeout, a killed client, a real cluster."""
+
+from __future__ import annotations
+
+import os
+import shutil
+import signal
+import socket
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import cloudpickle
+import pandas as pd
+import pytest
+
+from cppmodel.app.bench import ConvexFamily, expand_grid, report
+from cppmodel.app.campaign import COLUMNS, Task, library, run_campaign, run_task
+from cppmodel.errors import InputError
+
+ROOT = Path(__file__).resolve().parents[2]
+DATA = ROOT / "tests" / "data"
+NUMBERS = ["key", "status", "makespan_min", "bound_min", "gap", "rows"]
+cloudpickle.register_pickle_by_value(sys.modules[__name__])  # workers need not import this file
+BENCH = ("import argparse, sys; from cppmodel.app.bench import add_bench_parser; p = argparse.ArgumentParser(); "
+         "add_bench_parser(p.add_subparsers()); a = p.parse_args(); sys.exit(a.func(a))")  # `cppmodel bench`
+
+GRID = f"""
+methods = ["exact", "uniform", "gd"]
+baseline = "exact"
+seeds = [0, 1]
+[params.gd]
+restarts = 40
+[[fleets]]
+uavs = 2
+operators = 1
+[[fleets]]
+uavs = 3
+operators = 2
+[[islands]]
+name = "square"
+instance = "{DATA / 'tiny_square.toml'}"
+[[islands]]
+name = "three rows"
+instance = "{DATA / 'tiny_rows3.toml'}"
+[[islands]]
+name = "six rows"
+instance = "{DATA / 'tiny_rows6_3uav.toml'}"
+[[families]]
+name = "convex"
+sizes = [5]
+"""
+
+
+@pytest.fixture(scope="module")
+def grid(tmp_path_factory) -> Path:
+    """The small grid: 3 tiny instances and a generated one, 2 fleets, exact, uniform and gd x 2 seeds."""
+    p = tmp_path_factory.mktemp("grid") / "grid.toml"
+    p.write_text(GRID, encoding="utf-8")
+    return p
+
+
+@pytest.fixture(scope="module")
+def campaign(grid, tmp_path_factory) -> tuple[Path, pd.DataFrame, list[Task]]:
+    """One uninterrupted run of the grid on a LocalCluster of 2 workers."""
+    out = tmp_path_factory.mktemp("campaign")
+    tasks = expand_grid(grid, out)
+    return out, run_campaign(tasks, out, workers=2, quiet=True), tasks
+
+
+def test_local_cluster_run(campaign):
+    """One row and one task file per task, every plan kept, the numbers of a direct pipeline run."""
+    out, frame, tasks = campaign
+    assert len(tasks) == 32 and len(frame) == 32 and list(frame.columns) == COLUMNS
+    assert set(frame.status) == {"optimal", "feasible"}
+    assert len(list((out / "tasks").glob("*.json"))) == 32 and len(list((out / "plans").glob("*.json"))) == 32
+    assert not list(out.rglob(".*.tmp")), "a temporary file was left behind"
+    pd.testing.assert_frame_equal(pd.read_csv(out / "results.csv")[NUMBERS], frame[NUMBERS], check_dtype=False)
+    lib = library()
+    for t, row in zip(tasks, frame.itertuples()):
+        cfg = lib.parse_config(t.config, "test", lib.registry.SECTIONS)
+        plan = lib.run(lib.load_instance(t.path).with_fleet(t.uavs, t.operators), t.method, cfg,
+                       seed=t.seed or 0).plan
+        assert (row.makespan_min, row.status, row.gap) == (plan.makespan_min, plan.status, plan.gap)
+    assert frame.peak_mb.gt(0).all() and frame.host.notna().all() and frame.wall_seconds.gt(0).all()
+
+
+def test_resume_runs_nothing(campaign, capfd):
+    """A rerun on the same folder runs no task (no cluster even starts) and writes the same CSV."""
+    out, frame, tasks = campaign
+    before = {p.name: p.stat().st_mtime_ns for p in (out / "tasks").glob("*.json")}
+    csv = (out / "results.csv").read_bytes()
+    again = run_campaign(tasks, out, workers=2, runner=_must_not_run)
+    assert "32 tasks, 32 done already, 0 to run" in capfd.readouterr().err
+    assert {p.name: p.stat().st_mtime_ns for p in (out / "tasks").glob("*.json")} == before
+    assert (out / "results.csv").read_bytes() == csv
+    pd.testing.assert_frame_equal(again, frame)
+
+
+def _must_not_run(task, data, timeout_s):
+    raise AssertionError("a finished task ran again")
+
+
+def _runner(task: Task, data: bytes, timeout_s):
+    """Test runner: the task whose config is named 'die' SIGKILLs its worker, as an OOM kill would."""
+    if task.config_name == "die":
+        os.kill(os.getpid(), signal.SIGKILL)
+    return run_task(task, data, timeout_s)
+
+
+@pytest.fixture(scope="module")
+def faulty(tmp_path_factory) -> tuple[Path, list[Task], pd.DataFrame]:
+    """A campaign with a task that kills its worker and one that outlives the 2 s time limit."""
+    rows3, rows6 = str(DATA / "tiny_rows3.toml"), str(DATA / "tiny_rows6_3uav.toml")
+    tasks = [Task(rows3, "exact", 2, 1, name="ok"), Task(rows3, "uniform", 2, 1, config_name="die", name="dies"),
+             Task(rows6, "gd", 3, 2, 0, {"gd": {"restarts": 10**7, "time_limit_s": 600.0}}, name="slow"),
+             Task(rows6, "exact", 3, 2, name="ok")]
+    out = tmp_path_factory.mktemp("faulty")
+    return out, tasks, run_campaign(tasks, out, workers=2, quiet=True, timeout_s=2.0, runner=_runner)
+
+
+def test_killed_worker_becomes_a_row(faulty):
+    """The task that kills its worker (twice: allowed-failures 1) is a 'killed' row; the others finish."""
+    frame = faulty[2]
+    by = dict(zip(frame.instance + frame.method, frame.itertuples()))
+    assert by["diesuniform"].status == "killed" and "worker died" in by["diesuniform"].message
+    assert by["okexact"].status == "optimal" and len(frame) == 4
+
+
+def test_timeout_becomes_a_row(faulty):
+    """The task past its time limit is killed in its worker: a 'timeout' row, no plan."""
+    slow = faulty[2][faulty[2].instance == "slow"].iloc[0]
+    assert slow.status == "timeout" and pd.isna(slow.makespan_min) and 2.0 <= slow.wall_seconds < 10
+
+
+def test_retry_runs_only_that_status(faulty, capfd):
+    """--retry killed reruns the killed task alone (now with the plain runner, it succeeds)."""
+    out, tasks, before = faulty
+    after = run_campaign(tasks, out, workers=1, timeout_s=2.0, retry=("killed",))
+    assert "4 tasks, 3 done already, 1 to run" in capfd.readouterr().err
+    assert after.status.tolist() == ["optimal", "feasible", "timeout", "optimal"]
+    keep = before.status != "killed"
+    pd.testing.assert_frame_equal(after[keep], before[keep])
+
+
+def _dies(task, data):
+    os.kill(os.getpid(), signal.SIGKILL)
+
+
+def _raises(task, data):
+    raise ValueError("no\nway")
+
+
+def test_run_task_child_failures():
+    """In a worker, a dying solve is 'killed' (the worker lives on) and a raising one 'error'."""
+    path = DATA / "tiny_rows3.toml"
+    t = Task(str(path), "exact", 2, 1)
+    dead = run_task(t, path.read_bytes(), None, solve=_dies)
+    assert dead["status"] == "killed" and "SIGKILL" in dead["message"] and dead["plan"] is None
+    err = run_task(t, path.read_bytes(), None, solve=_raises)
+    assert err["status"] == "error" and err["message"] == "ValueError: no way" and "Traceback" in err["traceback"]
+
+
+def test_sigkill_of_the_client_then_resume(grid, campaign, tmp_path):
+    """Client killed with SIGKILL mid-run, rerun: every task exactly once, the uninterrupted numbers."""
+    out = tmp_path / "killed"
+    cmd = [sys.executable, "-c", BENCH, "bench", str(grid), "--out", str(out), "--workers", "2"]
+    proc = subprocess.Popen(cmd, cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
+                            start_new_session=True)
+    try:
+        deadline = time.monotonic() + 60
+        while len(list((out / "tasks").glob("*.json"))) < 4 and proc.poll() is None and time.monotonic() < deadline:
+            time.sleep(0.02)
+        assert proc.poll() is None, f"the campaign ended before the kill: {proc.stderr.read()}"
+        os.kill(proc.pid, signal.SIGKILL)
+        proc.wait()
+    finally:
+        _end_session(proc.pid)
+    written = {p.name: p.read_bytes() for p in (out / "tasks").glob("*.json")}
+    assert 4 <= len(written) < 32, f"the kill came with {len(written)} of 32 tasks written"
+    frame = run_campaign(expand_grid(grid, out), out, workers=1, quiet=True)
+    assert all((out / "tasks" / name).read_bytes() == b for name, b in written.items()), "a written task ran again"
+    assert frame.key.is_unique and len(list((out / "tasks").glob("*.json"))) == 32
+    pd.testing.assert_frame_equal(frame[NUMBERS], campaign[1][NUMBERS])
+
+
+def _end_session(pid: int, wait_s: float = 15.0) -> None:
+    """Wait for the processes of a session we started to go; end what is left of it."""
+    deadline = time.monotonic() + wait_s
+    while time.monotonic() < deadline:
+        try:
+            os.killpg(pid, 0)
+        except ProcessLookupError:
+            return
+        time.sleep(0.1)
+    try:
+        os.killpg(pid, signal.SIGKILL)
+    except ProcessLookupError:
+        pass
+
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+@pytest.fixture
+def dask_cluster():
+    """A real 'dask scheduler' and 'dask worker' (2 processes) on 127.0.0.1; skipped if they do not start."""
+    dask = shutil.which("dask")
+    if dask is None:
+        pytest.skip("the dask command is not installed")
+    addr = f"tcp://127.0.0.1:{_free_port()}"
+    env = {**os.environ, "DASK_DISTRIBUTED__WORKER__DAEMON": "False",
+           "DASK_DISTRIBUTED__SCHEDULER__ALLOWED_FAILURES": "1", "DASK_DISTRIBUTED__SCHEDULER__WORKER_SATURATION": "1.0"}
+    procs = [subprocess.Popen([dask, "scheduler", "--host", "127.0.0.1", "--port", addr.rsplit(":", 1)[1],
+                               "--no-dashboard"], env=env, cwd=ROOT, start_new_session=True,
+                              stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)]
+    procs.append(subprocess.Popen([dask, "worker", addr, "--nworkers", "2", "--nthreads", "1", "--no-dashboard"],
+                                  env=env, cwd=ROOT, start_new_session=True,
+                                  stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL))
+    try:
+        from dask.distributed import Client
+
+        try:
+            with Client(addr, timeout=20) as c:
+                c.wait_for_workers(2, timeout=30)
+        except (OSError, TimeoutError) as exc:
+            pytest.skip(f"dask scheduler/worker did not start: {exc}")
+        yield addr
+    finally:
+        for p in procs:
+            _end_session(p.pid, 0.0)
+            p.wait()
+
+
+def test_real_dask_cluster(grid, campaign, dask_cluster, tmp_path):
+    """On 'dask scheduler' + 'dask worker' (two processes): the same rows as on a LocalCluster."""
+    frame = run_campaign(expand_grid(grid, tmp_path), tmp_path, scheduler=dask_cluster, quiet=True)
+    pd.testing.assert_frame_equal(frame[NUMBERS], campaign[1][NUMBERS])
+
+
+def test_report(campaign, tmp_path):
+    """'bench report': summary tables and a figure, also from a lone results.csv."""
+    out, frame, _ = campaign
+    names = [p.name for p in report(out)]
+    assert names == ["summary.csv", "summary.md", "quality_vs_time.png"]
+    s = pd.read_csv(out / "summary.csv")
+    assert s.tasks.sum() == 32 and set(s.method) == {"exact", "uniform", "gd"} and set(s.rows) == {3, 4, 5, 6}
+    assert s[s.method == "exact"].above_best.eq(0).all()
+    shutil.copy(out / "results.csv", tmp_path / "results.csv")
+    assert len(report(tmp_path)) == 3
+
+
+def test_families_are_deterministic_and_sized(tmp_path):
+    """A generated instance has exactly `size` rows, and the same bytes every time."""
+    fam = ConvexFamily(vertices=7, targets=2)
+    lib = library()
+    for size in (1, 4, 9):
+        text = fam.instance("f", size, 3)
+        assert text == ConvexFamily(vertices=7, targets=2).instance("f", size, 3)
+        (tmp_path / "f.toml").write_text(text, encoding="utf-8")
+        inst = lib.load_instance(tmp_path / "f.toml")
+        assert len(lib.run(inst, "exact").sweep.rows) == size and len(inst.targets) == 2
+
+
+def test_reproduce_grid_expands_to_its_runs():
+    """instances/reproduce.toml: the 136 runs of reproduce, deterministic methods without a seed."""
+    tasks = expand_grid(ROOT / "instances" / "reproduce.toml")
+    assert len(tasks) == 136 and len({(t.name, t.uavs, t.operators, t.method, t.seed) for t in tasks}) == 136
+    assert all((t.seed is None) != (t.method.split("-")[0] in ("aco", "gd")) for t in tasks)
+
+
+@pytest.mark.parametrize("extra, key", [
+    ('colour = "red"', "colour"),
+    ("configs = 3", "configs"),
+    ("[params.uniform]\nx = 1", "params.uniform"),
+    ("[params.gd]\nrestartz = 1", "params.gd.restartz"),
+    ('[[families]]\nname = "f"\nsizes = [0]', "families[0].sizes"),
+    ('[[families]]\nname = "f"\nsizes = [3]\nvertices = 2', "families[0].vertices"),
+    ('[[families]]\nname = "f"\nsizes = [3]\ngenerator = "star"', "families[0].generator"),
+])
+def test_bad_grid(tmp_path, extra, key):
+    """A bad grid key fails before any work, in one sentence naming the file and the key."""
+    p = tmp_path / "g.toml"
+    p.write_text(f'methods = ["exact"]\n{extra}\n[[islands]]\nname = "a"\ninstance = "{DATA / "tiny_rows3.toml"}"\n'
+                 if not extra.startswith("[") else
+                 f'methods = ["exact"]\n[[islands]]\nname = "a"\ninstance = "{DATA / "tiny_rows3.toml"}"\n{extra}\n')
+    with pytest.raises(InputError) as exc:
+        expand_grid(p, tmp_path)
+    assert str(p) in str(exc.value) and f"'{key}" in str(exc.value)
