@@ -29,7 +29,8 @@ from f2c_bruteforce import min_swaths  # noqa: E402
 
 from cppmodel.area.geometry import area_polygon  # noqa: E402
 from cppmodel.area.reader import load_instance  # noqa: E402
-from cppmodel.area.sweeps import flight_m, plan_sweep  # noqa: E402
+from cppmodel.area.modes import plan_sweep  # noqa: E402
+from cppmodel.area.sweeps import flight_m  # noqa: E402
 
 INSTANCES = HERE.parent / "instances"
 FOOTPRINT, OVERLAP = 100.0, 0.2

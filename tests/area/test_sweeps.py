@@ -25,7 +25,8 @@ from cppmodel.area.lines import sweep_lines
 from cppmodel.area.model import SWEEP_METHODS, Row
 from cppmodel.area.order import chains, order_blocks
 from cppmodel.area.reader import load_instance
-from cppmodel.area.sweeps import flight_m, min_width_sweep, plan_sweep
+from cppmodel.area.modes import plan_sweep
+from cppmodel.area.sweeps import flight_m, min_width_sweep
 from cppmodel.errors import InputError
 
 
