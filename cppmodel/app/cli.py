@@ -38,7 +38,7 @@ def build_parser() -> argparse.ArgumentParser:
     sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
     for add in (_rows, _solve, _evaluate, _dat, _export, _methods, _reproduce):
         add(sub)
-    from cppmodel.app.bench import add_bench_parser
+    from cppmodel.app.campaign.cli import add_bench_parser
     from cppmodel.app.init import add_init_parser
 
     add_init_parser(sub)

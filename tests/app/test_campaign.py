@@ -15,7 +15,7 @@ import cloudpickle
 import pandas as pd
 import pytest
 
-from cppmodel.app.bench import ConvexFamily, expand_grid, report
+from cppmodel.app.campaign import ConvexFamily, expand_grid, report
 from cppmodel.app.campaign import COLUMNS, Task, library, run_campaign, run_task
 from cppmodel.errors import InputError
 
@@ -23,8 +23,6 @@ ROOT = Path(__file__).resolve().parents[2]
 DATA = ROOT / "tests" / "data"
 NUMBERS = ["key", "status", "makespan_min", "bound_min", "gap", "rows"]
 cloudpickle.register_pickle_by_value(sys.modules[__name__])  # workers need not import this file
-BENCH = ("import argparse, sys; from cppmodel.app.bench import add_bench_parser; p = argparse.ArgumentParser(); "
-         "add_bench_parser(p.add_subparsers()); a = p.parse_args(); sys.exit(a.func(a))")  # `cppmodel bench`
 
 GRID = f"""
 methods = ["exact", "uniform", "gd"]
@@ -165,7 +163,7 @@ def test_run_task_child_failures():
 def test_sigkill_of_the_client_then_resume(grid, campaign, tmp_path):
     """Client killed with SIGKILL mid-run, rerun: every task exactly once, the uninterrupted numbers."""
     out = tmp_path / "killed"
-    cmd = [sys.executable, "-c", BENCH, "bench", str(grid), "--out", str(out), "--workers", "2"]
+    cmd = [sys.executable, "-m", "cppmodel.app.cli", "bench", str(grid), "--out", str(out), "--workers", "2"]
     proc = subprocess.Popen(cmd, cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
                             start_new_session=True)
     try:

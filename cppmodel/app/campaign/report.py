@@ -1,0 +1,89 @@
+"""Tables and figures from a campaign's results.csv, whatever machine produced it.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import pandas as pd
+
+from cppmodel.app.campaign.engine import assemble
+from cppmodel.app.campaign.task import FAILED, library
+from cppmodel.errors import InputError
+
+
+def report(out_dir: str | Path) -> list[Path]:
+    """Write ``summary.csv``, ``summary.md`` (:func:`summarize`) and ``quality_vs_time.png``.
+
+    From ``out_dir/results.csv``, assembled again first where the task files are.
+    """
+    lib = library()
+    out = Path(out_dir)
+    if (out / "tasks").is_dir():
+        frame = assemble(out)
+    elif (out / "results.csv").is_file():
+        frame = pd.read_csv(out / "results.csv")
+    else:
+        raise InputError(f"{out}: no results.csv to report on; run 'cppmodel bench GRID.toml --out {out}' first.")
+    frame = _quality(frame)
+    table = summarize(frame)
+    paths = [lib.write_csv(out / "summary.csv", table), lib.write_text(out / "summary.md", _markdown(table))]
+    fig = _figure(frame)
+    return paths + ([lib.write_figure(out / "quality_vs_time.png", fig)] if fig is not None else [])
+
+
+def summarize(frame: pd.DataFrame) -> pd.DataFrame:
+    """Per config, method and size (rows): tasks, failures and the medians of the results.
+
+    ``above_best`` is a makespan's excess over the best one of its instance and fleet in
+    the campaign (0.05: 5 % longer); ``gap`` is the plan's own, against its proven bound.
+    """
+    f = _quality(frame)
+    return f.groupby(["config", "method", "rows"], dropna=False).agg(
+        tasks=("key", "size"), failed=("failed", "sum"), makespan_min=("makespan_min", "median"),
+        gap=("gap", "median"), above_best=("above_best", "median"), wall_seconds=("wall_seconds", "median"),
+        solve_seconds=("solve_seconds", "median"), peak_mb=("peak_mb", "max")).reset_index()
+
+
+def _quality(frame: pd.DataFrame) -> pd.DataFrame:
+    if "above_best" in frame:
+        return frame
+    best = frame.groupby(["instance_file", "uavs", "operators"]).makespan_min.transform("min")
+    return frame.assign(rows=frame.groupby("instance_file").rows.transform("max"),  # known for failed tasks too
+                        above_best=(frame.makespan_min / best - 1).round(9), failed=frame.status.isin(FAILED))
+
+
+def _markdown(t: pd.DataFrame) -> str:
+    def cell(v) -> str:
+        return "" if pd.isna(v) else f"{v:.4g}" if isinstance(v, float) else str(v)
+
+    lines = [" | ".join(t.columns), " | ".join("---" for _ in t.columns)]
+    lines += [" | ".join(cell(v) for v in r) for r in t.itertuples(index=False)]
+    return "".join(f"| {line} |\n" for line in lines)
+
+
+def _figure(frame: pd.DataFrame):
+    """One panel per size: makespan above the best known against wall time, a series per method."""
+    from matplotlib.figure import Figure
+
+    ok = frame[frame.makespan_min.notna() & frame.wall_seconds.notna() & frame.rows.notna()]
+    if ok.empty:
+        return None
+    sizes = sorted(ok.rows.unique())
+    fig = Figure(figsize=(4.6 * min(3, len(sizes)), 3.4 * math.ceil(len(sizes) / 3)), layout="constrained")
+    axes = fig.subplots(math.ceil(len(sizes) / 3), min(3, len(sizes)), squeeze=False).ravel()
+    series = sorted(set(zip(ok.method, ok.config)))
+    for ax, size in zip(axes, sizes):
+        d = ok[ok.rows == size]
+        for i, (m, c) in enumerate(series):
+            s = d[(d.method == m) & (d.config == c)]
+            ax.scatter(s.wall_seconds, 100 * s.above_best, s=16, alpha=0.7, color=f"C{i % 10}",
+                       marker="os^D"[i // 10 % 4], label=m if ok.config.nunique() == 1 else f"{m} ({c})")
+        ax.set(xscale="log", title=f"{int(size)} rows", xlabel="wall time per task (s)",
+               ylabel="makespan above the best known (%)")
+        ax.xaxis.set_minor_formatter("")
+    for ax in axes[len(sizes):]:
+        ax.set_visible(False)
+    fig.legend(*axes[0].get_legend_handles_labels(), loc="outside right upper")
+    return fig

@@ -1,0 +1,74 @@
+"""Campaign tasks: what one run is, and the content key that names its result.
+"""
+
+from __future__ import annotations
+
+import functools
+import hashlib
+import json
+from dataclasses import dataclass, field
+from importlib.metadata import version
+from types import SimpleNamespace
+
+
+FAILED = ("error", "timeout", "killed")
+
+
+COLUMNS = ["instance", "method", "uavs", "operators", "seed", "config", "status", "makespan_min", "bound_min",
+           "gap", "solve_seconds", "wall_seconds", "peak_mb", "host", "rows", "family", "instance_file",
+           "synthetic", "key", "message"]
+
+
+@functools.cache
+def library() -> SimpleNamespace:
+    """Every import of the rest of cppmodel that campaigns use, in one place."""
+    from cppmodel.app.grid import load_grid
+    from cppmodel.app.io import write_csv, write_figure, write_json, write_text
+    from cppmodel.app.report import plan_dict
+    from cppmodel.area.reader import load_instance, parse_instance
+    from cppmodel.config import parse_config
+    from cppmodel.methods import registry
+    from cppmodel.pipeline import run
+    from cppmodel.solvers import check_solver
+    from cppmodel.tables import Table, read_toml
+
+    return SimpleNamespace(load_grid=load_grid, write_csv=write_csv, write_figure=write_figure, write_json=write_json,
+                           write_text=write_text, plan_dict=plan_dict, load_instance=load_instance,
+                           parse_instance=parse_instance, parse_config=parse_config, registry=registry, run=run,
+                           check_solver=check_solver, Table=Table, read_toml=read_toml)
+
+
+@dataclass(frozen=True)
+class Task:
+    """One solve of a campaign.
+
+    Attributes
+    ----------
+    path : str
+        The instance file; the client reads it and its bytes travel with the task.
+    method, uavs, operators, seed : str, int, int, int or None
+        The method, the fleet, and the seed (None for a deterministic method).
+    config : dict
+        The solve config, in the dict form of a config file.
+    config_name, name, label, family : str
+        For the results: the config's name, the instance's name, its file as the grid
+        names it, and its generated family ("" for none).
+    """
+
+    path: str
+    method: str
+    uavs: int
+    operators: int
+    seed: int | None = None
+    config: dict = field(default_factory=dict, hash=False)
+    config_name: str = "default"
+    name: str = ""
+    label: str = ""
+    family: str = ""
+
+
+def task_key(task: Task, data: bytes) -> str:
+    """The sha256 of what decides a task's result; ``data`` is its instance file's bytes."""
+    spec = {"instance_sha256": hashlib.sha256(data).hexdigest(), "method": task.method, "config": task.config,
+            "uavs": task.uavs, "operators": task.operators, "seed": task.seed, "cppmodel": version("cppmodel")}
+    return hashlib.sha256(json.dumps(spec, sort_keys=True, default=str).encode("utf-8")).hexdigest()
