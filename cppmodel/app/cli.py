@@ -121,6 +121,9 @@ def _reproduce(sub) -> None:
     q.add_argument("--grid", help="TOML experiment grid (default: instances/reproduce.toml of the checkout)")
     q.add_argument("--seed", type=_seed, help="overrides the grid's seeds")
     q.add_argument("--quiet", action="store_true")
+    q.add_argument("--workers", type=int, help="worker processes of the local Dask cluster (default: one per core)")
+    q.add_argument("--scheduler", help="a running Dask scheduler (tcp://host:8786) instead of a local cluster")
+    q.add_argument("--timeout", type=float, help="seconds one run may take before it is stopped")
     q.set_defaults(func=commands.cmd_reproduce)
 
 

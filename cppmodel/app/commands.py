@@ -115,7 +115,7 @@ def _write_solve_outputs(args, inst, result, d: dict, origin) -> None:
         stem = f"{Path(inst.path).stem}_{args.method}"
         out = Path(args.out)
         write_json(out / f"{stem}.json", d)
-        write_csv(out / f"{stem}_turning_points.csv", turning_points(result))
+        write_csv(out / f"{stem}_turning_points.csv", turning_points(d))
         if result.plan.has_routes:
             from cppmodel.app.webmap import write_map
 
@@ -212,8 +212,8 @@ def cmd_reproduce(args) -> int:
     from cppmodel.app.reproduce import reproduce
 
     check_output_dir(args.out, "--out")
-    return reproduce(out=args.out, config=args.config, seed=args.seed, grid=args.grid,
-                     quiet=args.quiet)
+    return reproduce(out=args.out, config=args.config, seed=args.seed, grid=args.grid, quiet=args.quiet,
+                     workers=args.workers, scheduler=args.scheduler, timeout_s=args.timeout)
 
 
 def cmd_methods(args) -> int:

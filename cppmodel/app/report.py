@@ -49,7 +49,7 @@ def plan_dict(run: Run) -> dict:
         "targets": [
             {"name": t.name, "priority": t.priority, "position": out([t.position])[0], "row": t.row,
              "entry": out([t.entry])[0], "uav": t.uav, "detection_time_min": _r(t.detection_time_min),
-             "offset_m": _r(t.offset_m, 3), "in_footprint": t.in_footprint}
+             "offset_m": _r(t.offset_m, 6), "in_footprint": t.in_footprint}
             for t in plan.targets],
         "uavs": [
             {"uav": u.uav, "launch_delay_min": _r(u.launch_delay_min), "flight_min": _r(u.flight_min),
@@ -73,14 +73,17 @@ def _version() -> str:
         return "unknown"
 
 
-def turning_points(run: Run, **extra) -> pd.DataFrame:
-    """Each UAV's turning points in flown order (launch point excluded), like Appendix B."""
+def turning_points(d: dict, **extra) -> pd.DataFrame:
+    """Each UAV's turning points in flown order (launch point excluded), like Appendix B.
+
+    ``d`` is a plan dict (:func:`plan_dict`): points in the instance's own coordinates.
+    """
     rows = []
-    for u in run.plan.uavs:
-        pts = run.inst.to_output(u.route[1:-1]) if u.route else []
+    for u in d["uavs"]:
+        pts = [p for p in u["route"][1:-1] if p != d["launch"]]  # landings between sorties are no turning points
         for i, (x, y) in enumerate(pts, start=1):
-            rows.append({**extra, "uav": u.uav, "point": i, "x": round(x, 6), "y": round(y, 6),
-                         "row": u.rows[(i - 1) // 2]})
+            rows.append({**extra, "uav": u["uav"], "point": i, "x": round(x, 6), "y": round(y, 6),
+                         "row": u["rows"][(i - 1) // 2]})
     return pd.DataFrame(rows, columns=[*extra, "uav", "point", "x", "y", "row"])
 
 

@@ -12,105 +12,116 @@ default, or any file given with ``--grid``. Output (default ``results/``):
 - ``rows.csv`` (section 2.1 per island: angle, h_min, N_l, d_l, each row's ends),
   ``turning_points.csv``, ``uav_times.csv``, ``targets.csv`` (detection times);
 - ``summary.md``: the tables above as Markdown (the README's);
-- figures: ``map_*.png`` (Figs. 5-10), ``fig11_*.png`` (per-UAV times), ``fig12_ce.png``.
+- figures: ``map_*.png`` (Figs. 5-10), ``fig11_*.png`` (per-UAV times), ``fig12_ce.png``;
+- ``manifest.json``, written last: the run is complete (a folder without it is not).
 Every file is written whole or not at all.
+
+The runs are a campaign (:mod:`cppmodel.app.campaign`): they go to Dask workers
+(``--workers N``, or a running scheduler), each finished run is kept in ``tasks/`` and
+``plans/`` under its content key, and a rerun on the same folder -- after a crash, a
+kill, or with more methods -- runs only what is missing. The tables are a view of the
+campaign's results; the map figures re-run their few deterministic plans locally.
 """
 
 from __future__ import annotations
 
-import sys
 import time
 from pathlib import Path
 
 import pandas as pd
 
+from cppmodel.app.campaign import expand_grid, read_plan, run_campaign
 from cppmodel.app.grid import default_grid, load_grid
-from cppmodel.app.io import write_csv, write_figure, write_text
+from cppmodel.app.io import write_csv, write_figure, write_json, write_text
 from cppmodel.area.reader import load_instance
 from cppmodel.methods.registry import NAMES, get
 from cppmodel.pipeline import load_config, run
 
+MANIFEST = "manifest.json"  # written last: its absence marks an unfinished or killed reproduce
+Key = tuple  # (island, uavs, operators, method, seed)
+
+
 def reproduce(out: str = "results", config: str | None = None, seed: int | None = None,
-              grid: str | None = None, quiet: bool = False) -> int:
-    """Run the grid and write every table and figure; print a summary table."""
+              grid: str | None = None, quiet: bool = False, workers: int | None = None,
+              scheduler: str | None = None, timeout_s: float | None = None) -> int:
+    """Run the grid as a campaign (resumable: finished runs are kept) and write every table and figure."""
     cfg = load_config(config)
-    g = load_grid(grid or default_grid())
-    seeds = [seed] if seed is not None else g["seeds"]
+    grid_path = Path(grid) if grid else default_grid()
+    g = load_grid(grid_path)
     out = Path(out)
+    (out / MANIFEST).unlink(missing_ok=True)  # from here until the end, the folder is incomplete
     t_start = time.perf_counter()
-    jobs = _jobs(g, seeds)
-    results, records = {}, {"tsz": [], "uav": [], "targets": [], "tps": []}
-    for n, (isl, inst0, u, o, m, s) in enumerate(jobs, start=1):
-        r = run(inst0.with_fleet(u, o), m, cfg, seed=s or 0)
-        results[isl["name"], u, o, m, s] = r
-        _record(records, isl, r, u, o, m, s)
-        if not quiet:
-            p = r.plan
-            mk = "-" if p.makespan_min is None else f"{p.makespan_min:.4f}"
-            print(f"[{n}/{len(jobs)}] {isl['name']}, {u} UAVs/{o} op: {m:<15} {p.status:<9} {mk:>9} min "
-                  f"({p.solve_seconds:.2f} s)", file=sys.stderr)
+    tasks = expand_grid(grid_path, out, config=config, seeds=None if seed is None else [seed])
+    frame = run_campaign(tasks, out, workers=workers, scheduler=scheduler, quiet=quiet, timeout_s=timeout_s)
+    records, makespans = _records(g, tasks, frame, out)
     tsz_df = pd.DataFrame(records["tsz"])
-    ce_df = _ce_table(g["baseline"], results)
-    pvo = _paper_vs_ours(g, results, cfg)
+    ce_df = _ce_table(g["baseline"], makespans)
+    pvo = _paper_vs_ours(g, makespans, cfg)
     uav_df, tgt_df = pd.DataFrame(records["uav"]), pd.DataFrame(records["targets"])
     tps = records["tps"]
-    write_csv(out / "rows.csv", _rows_table(g))
-    write_csv(out / "tsz.csv", tsz_df)
-    write_csv(out / "ce.csv", ce_df)
-    write_csv(out / "paper_vs_ours.csv", pvo)
-    write_csv(out / "turning_points.csv", pd.concat(tps, ignore_index=True) if tps else pd.DataFrame())
-    write_csv(out / "uav_times.csv", uav_df)
-    write_csv(out / "targets.csv", tgt_df)
-    _figures(out, g, results, uav_df, ce_df)
+    files = {"rows.csv": _rows_table(g), "tsz.csv": tsz_df, "ce.csv": ce_df, "paper_vs_ours.csv": pvo,
+             "turning_points.csv": pd.concat(tps, ignore_index=True) if tps else pd.DataFrame(),
+             "uav_times.csv": uav_df, "targets.csv": tgt_df}
+    for name, df in files.items():
+        write_csv(out / name, df)
+    figures = _figures(out, g, cfg, uav_df, ce_df)
     write_text(out / "summary.md", _markdown(g, tsz_df, ce_df, pvo, tgt_df))
+    write_json(out / MANIFEST, {"complete": True, "runs": len(tsz_df), "grid": str(grid_path),
+                                "files": sorted([*files, "summary.md", *figures])})
     if not quiet:
         _print_summary(tsz_df, ce_df, pvo, time.perf_counter() - t_start, out)
     return 0
 
 
-def _jobs(g: dict, seeds: list[int]) -> list[tuple]:
-    """(island, instance, uavs, operators, method, seed) of every run of the grid."""
-    jobs = []
-    for isl in g["islands"]:
-        inst0 = load_instance(isl["instance"])
-        for (u, o), methods in g["fleets"].items():
-            for m in methods:
-                if get(m).needs_targets and not inst0.targets:
-                    continue
-                for s in (seeds if get(m).stochastic else [None]):
-                    jobs.append((isl, inst0, u, o, m, s))
-    return jobs
-
-
-def _record(records: dict, isl: dict, r, u: int, o: int, m: str, s) -> None:
-    """One run's rows of tsz.csv, uav_times.csv, targets.csv and turning_points.csv."""
+def _records(g: dict, tasks: list, frame: pd.DataFrame, out: Path) -> tuple[dict, dict[Key, float | None]]:
+    """tsz, uav_times, targets and turning_points rows from the campaign's results and plans."""
     from cppmodel.app.report import turning_points
 
-    p = r.plan
-    key = {"island": isl["name"], "uavs": u, "operators": o, "method": m}
-    records["tsz"].append({**key, "makespan_min": p.makespan_min, "status": p.status, "gap": p.gap,
-                           "solve_seconds": round(p.solve_seconds, 4), "seed": s, "bound_min": p.bound_min,
-                           "rows": r.graph.n_rows, "synthetic": r.inst.synthetic, "instance": isl["instance_key"]})
-    for uv in p.uavs:
-        records["uav"].append({**key, "seed": s, "uav": uv.uav, "launch_delay_min": uv.launch_delay_min,
-                               "flight_min": uv.flight_min, "time_min": uv.time_min,
-                               "rows": " ".join(map(str, uv.rows))})
-    for t in p.targets:
-        records["targets"].append({**key, "seed": s, "target": t.name, "priority": t.priority, "row": t.row,
-                                   "uav": t.uav, "detection_time_min": t.detection_time_min,
-                                   "offset_m": t.offset_m, "in_footprint": t.in_footprint})
-    if p.has_routes:
-        records["tps"].append(turning_points(r, island=isl["name"], uavs=u, operators=o, method=m, seed=s))
+    by_key = {row.key: row for row in frame.itertuples()}
+    keys = [k for k in frame.key]  # one per task, in the grid's order
+    records, makespans = {"tsz": [], "uav": [], "targets": [], "tps": []}, {}
+    for task, key in zip(tasks, keys):
+        row = by_key[key]
+        s = task.seed
+        mk = None if pd.isna(row.makespan_min) else float(row.makespan_min)
+        k = {"island": task.name, "uavs": task.uavs, "operators": task.operators, "method": task.method}
+        makespans[task.name, task.uavs, task.operators, task.method, s] = mk
+        records["tsz"].append({**k, "makespan_min": mk, "status": row.status, "gap": _num(row.gap),
+                               "solve_seconds": round(float(row.solve_seconds), 4) if not pd.isna(row.solve_seconds)
+                               else None, "seed": s, "bound_min": _num(row.bound_min), "rows": _int(row.rows),
+                               "synthetic": bool(row.synthetic), "instance": task.label})
+        d = read_plan(out, key)
+        if d is None:
+            continue
+        for u in d["uavs"]:
+            records["uav"].append({**k, "seed": s, "uav": u["uav"], "launch_delay_min": u["launch_delay_min"],
+                                   "flight_min": u["flight_min"], "time_min": u["time_min"],
+                                   "rows": " ".join(map(str, u["rows"]))})
+        for t in d["targets"]:
+            records["targets"].append({**k, "seed": s, "target": t["name"], "priority": t["priority"],
+                                       "row": t["row"], "uav": t["uav"], "detection_time_min": t["detection_time_min"],
+                                       "offset_m": t["offset_m"], "in_footprint": t["in_footprint"]})
+        if row.status in ("optimal", "feasible"):
+            records["tps"].append(turning_points(d, island=task.name, uavs=task.uavs, operators=task.operators,
+                                                 method=task.method, seed=s))
+    return records, makespans
 
 
-def _ce_table(base: str, results: dict) -> pd.DataFrame:
+def _num(v) -> float | None:
+    return None if v is None or pd.isna(v) else float(v)
+
+
+def _int(v) -> int | None:
+    return None if v is None or pd.isna(v) else int(v)
+
+
+def _ce_table(base: str, makespans: dict[Key, float | None]) -> pd.DataFrame:
     """Eq 12, ``CE = (T_x - T_0) / T_0``, against the baseline's run of the same island and fleet."""
     rows = []
-    for (name, u, o, m, s), r in results.items():
-        b = results.get((name, u, o, base, None))
-        if m == base or b is None or not b.plan.has_routes or not r.plan.has_routes:
+    for (name, u, o, m, s), tx in makespans.items():
+        t0 = makespans.get((name, u, o, base, None))
+        if m == base or t0 is None or tx is None:
             continue
-        t0, tx = b.plan.makespan_min, r.plan.makespan_min
         rows.append({"island": name, "uavs": u, "operators": o, "method": m, "t0_min": t0, "tx_min": tx,
                      "ce": (tx - t0) / t0, "seed": s})
     return pd.DataFrame(rows, columns=["island", "uavs", "operators", "method", "t0_min", "tx_min", "ce", "seed"])
@@ -132,7 +143,7 @@ def _rows_table(g) -> pd.DataFrame:
     return pd.DataFrame(out)
 
 
-def _paper_vs_ours(g, results, cfg) -> pd.DataFrame:
+def _paper_vs_ours(g, makespans: dict[Key, float | None], cfg) -> pd.DataFrame:
     from cppmodel.plans.evaluate import evaluate
     from cppmodel.plans.planfile import read_plan
 
@@ -145,16 +156,17 @@ def _paper_vs_ours(g, results, cfg) -> pd.DataFrame:
                 pinst = load_instance(isl["printed_instance"]).with_fleet(u, o)
                 rep = evaluate(pinst, read_plan(isl["base"] / pr["routes"]), operators=o)
                 evaluated = rep["makespan_min"]
-            r = results.get((isl["name"], u, o, m, None))
-            ours = r.plan.makespan_min if r is not None else run(load_instance(isl["instance"]).with_fleet(u, o), m, cfg).plan.makespan_min
+            ours = makespans.get((isl["name"], u, o, m, None))
+            if (isl["name"], u, o, m, None) not in makespans:
+                ours = run(load_instance(isl["instance"]).with_fleet(u, o), m, cfg).plan.makespan_min
             on_printed = None
             if isl["printed_instance"] is not None:
                 on_printed = run(load_instance(isl["printed_instance"]).with_fleet(u, o), m, cfg).plan.makespan_min
-            ex = results.get((isl["name"], u, o, "priority-exact" if m == "priority" else "coverage", None))
+            ex = makespans.get((isl["name"], u, o, "priority-exact" if m == "priority" else "coverage", None))
             rows.append({"island": isl["name"], "experiment": pr["experiment"], "printed_min": pr["printed_min"],
                          "printed_routes_evaluated_min": evaluated, "ours_min": ours, "method": m, "uavs": u,
                          "operators": o, "ours_on_printed_rows_min": on_printed,
-                         "proven_optimum_min": ex.plan.makespan_min if ex is not None else None})
+                         "proven_optimum_min": ex})
     return pd.DataFrame(rows, columns=["island", "experiment", "printed_min", "printed_routes_evaluated_min",
                                        "ours_min", "method", "uavs", "operators", "ours_on_printed_rows_min",
                                        "proven_optimum_min"])
@@ -164,20 +176,26 @@ def _slug(s: str) -> str:
     return "".join(c if c.isalnum() else "_" for c in s.split(" (")[0].lower()).strip("_")
 
 
-def _figures(out: Path, g, results, uav_df: pd.DataFrame, ce_df: pd.DataFrame) -> None:
+def _figures(out: Path, g, cfg, uav_df: pd.DataFrame, ce_df: pd.DataFrame) -> list[str]:
+    """Figs. 5-12; the maps re-run their few deterministic plans here (milliseconds each)."""
     import matplotlib.pyplot as plt
 
     from cppmodel.app.plotting import plot_ce, plot_plan, plot_uav_times
 
     wanted = [(u, o, "priority") for u, o in g["paper_fleets"]] + [(3, 2, "uniform"), (2, 1, "coverage")]
+    names = []
     for isl in g["islands"]:
+        inst = load_instance(isl["instance"])
         for u, o, m in wanted:
-            r = results.get((isl["name"], u, o, m, None))
-            if r is None or not r.plan.has_routes:
+            if m not in g["fleets"].get((u, o), []) or (get(m).needs_targets and not inst.targets):
+                continue
+            r = run(inst.with_fleet(u, o), m, cfg)
+            if not r.plan.has_routes:
                 continue
             fig, ax = plt.subplots(figsize=(7, 5))
             plot_plan(r, ax, f"{isl['name']}: {m}, {o} operator(s), {u} UAVs, {r.plan.makespan_min:.3f} min")
-            write_figure(out / f"map_{_slug(isl['name'])}_{m}_{o}op_{u}uav.png", fig)
+            names.append(f"map_{_slug(isl['name'])}_{m}_{o}op_{u}uav.png")
+            write_figure(out / names[-1], fig)
             plt.close(fig)
         if not uav_df.empty:
             fleets = set(g["paper_fleets"])
@@ -186,12 +204,15 @@ def _figures(out: Path, g, results, uav_df: pd.DataFrame, ce_df: pd.DataFrame) -
             if not d[d.island == isl["name"]].empty:
                 fig, ax = plt.subplots(figsize=(9, 4))
                 plot_uav_times(d, isl["name"], ax)
-                write_figure(out / f"fig11_{_slug(isl['name'])}.png", fig)
+                names.append(f"fig11_{_slug(isl['name'])}.png")
+                write_figure(out / names[-1], fig)
                 plt.close(fig)
     if not ce_df.empty:
         fig = plot_ce(ce_df, methods=tuple(m for m in NAMES if get(m).stochastic))
-        write_figure(out / "fig12_ce.png", fig)
+        names.append("fig12_ce.png")
+        write_figure(out / names[-1], fig)
         plt.close(fig)
+    return names
 
 
 def _md_table(header: list[str], rows: list[list]) -> str:

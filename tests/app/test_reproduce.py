@@ -36,8 +36,9 @@ def test_same_numbers_as_before_the_registry(results, name):
     before = pd.read_csv(DATA / "reproduce_reference" / f"{name}.csv")
     now = pd.read_csv(results / f"{name}.csv")
     timing = [c for c in before.columns if c.endswith("seconds")]
+    # per-UAV and target figures come from the plan files, whose times are rounded to 1e-6 min
     pd.testing.assert_frame_equal(now.drop(columns=timing), before.drop(columns=timing),
-                                  check_exact=False, rtol=1e-9, atol=1e-9)
+                                  check_exact=False, rtol=1e-9, atol=1e-6)
 
 
 def test_files_written(results):
@@ -102,3 +103,37 @@ def test_bad_grid_exits_2(tmp_path):
     r = subprocess.run([sys.executable, "-m", "cppmodel.app.cli", "reproduce", "--grid", str(grid), "--out",
                         str(tmp_path / "o")], capture_output=True, text=True)
     assert r.returncode == 2 and "Traceback" not in r.stderr and "methods" in r.stderr
+
+
+def test_a_complete_run_writes_its_manifest_last(results):
+    """manifest.json lists every table and figure; its absence marks an unfinished run."""
+    import json
+
+    m = json.loads((results / "manifest.json").read_text())
+    assert m["complete"] and m["runs"] == len(pd.read_csv(results / "tsz.csv"))
+    assert all((results / f).is_file() for f in m["files"])
+
+
+def test_a_killed_reproduce_resumes(tmp_path):
+    """Killed half-way, reproduce leaves no manifest; run again it finishes with every run once."""
+    import signal
+    import time
+
+    out = tmp_path / "out"
+    cmd = [sys.executable, "-m", "cppmodel.app.cli", "reproduce", "--grid", str(DATA / "reproduce_small_grid.toml"),
+           "--config", str(DATA / "reproduce_small_config.toml"), "--out", str(out), "--quiet", "--workers", "2"]
+    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    deadline = time.time() + 120
+    while time.time() < deadline and len(list((out / "tasks").glob("*.json")) if (out / "tasks").is_dir() else []) < 5:
+        time.sleep(0.1)
+    proc.send_signal(signal.SIGKILL)
+    proc.wait(timeout=30)
+    assert not (out / "manifest.json").exists()
+    done = len(list((out / "tasks").glob("*.json")))
+    r = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr
+    assert (out / "manifest.json").is_file()
+    tsz = pd.read_csv(out / "tsz.csv")
+    ref = pd.read_csv(DATA / "reproduce_reference" / "tsz.csv")
+    assert len(tsz) == len(ref) and len(list((out / "tasks").glob("*.json"))) == len(ref) >= done
+    pd.testing.assert_series_equal(tsz.makespan_min, ref.makespan_min, rtol=1e-9)
