@@ -27,7 +27,7 @@ import numpy as np
 from cppmodel.budget import Budget
 from cppmodel.graph import Graph
 from cppmodel.methods.base import Method, NoParams, Problem
-from cppmodel.methods.exact import speed_classes
+from cppmodel.routing.tours import speed_classes
 from cppmodel.plans.plan import Plan, make_plan, no_plan
 
 Seq = list[tuple[int, bool]]

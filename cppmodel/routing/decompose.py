@@ -1,7 +1,7 @@
 """The decomposition of ``--method priority`` without a MILP: every region priced at once, cut points by DP.
 
 Same model as ``models/priority.py`` -- regions are blocks of adjacent rows, one per
-UAV, priced by eqs 10-11 (:func:`cppmodel.methods.priority.region_parts`), min-max with
+UAV, priced by eqs 10-11 (:func:`cppmodel.routing.regions.region_parts`), min-max with
 eq 3's delays -- solved exactly by :class:`cppmodel.routing.blockdp.BlockDP`:
 
 1. the region table of every speed class: ``region_parts`` itself up to
@@ -19,10 +19,11 @@ from __future__ import annotations
 import numpy as np
 
 from cppmodel.graph import Graph
-from cppmodel.methods.exact import speed_classes
+from cppmodel.routing.tours import speed_classes
 from cppmodel.plans.targets import PriorityRows
 from cppmodel.routing.blockdp import BlockDP, Decomposition, Group
 from cppmodel.routing.heldkarp import HeldKarp
+from cppmodel.routing.regions import region_parts
 from cppmodel.routing.sweeps import block_table
 
 INF = np.inf
@@ -39,7 +40,6 @@ def region_time(parts: dict | None) -> float:
 
 def class_tables(graph: Graph, prio: PriorityRows | None, max_rows: int, classes: set[int]) -> dict[int, np.ndarray]:
     """``table[c][p, j]``: flight of speed class c over rows p..p+j (inf beyond the flight limit)."""
-    from cppmodel.methods.priority import region_parts
 
     R, lim = graph.n_rows, graph.max_flight_time_min
     out = {}
