@@ -12,8 +12,9 @@ from conftest import INSTANCES
 from cppmodel.area.reader import load_instance
 from cppmodel.config import Config, SolverConfig
 from cppmodel.graph import build_graph
-from cppmodel.methods.decompose_dp import region_time
-from cppmodel.methods.priority import decomposition_data, region_parts, solve_priority
+from cppmodel.routing.decompose import region_time
+from cppmodel.methods.priority import decomposition_data, solve_priority
+from cppmodel.routing.regions import region_parts
 from cppmodel.methods.uniform import solve_uniform
 from cppmodel.pipeline import run
 from cppmodel.plans.checker import plan_problems
@@ -216,7 +217,7 @@ def test_a_thousand_uavs_on_five_rows(name, operators):
 
 def test_idle_uavs_take_regions_of_later_ones():
     """A region owned by a later UAV moves to an earlier idle one of the same kind (no time grows)."""
-    from cppmodel.methods.decompose_dp import class_tables, no_idle_before
+    from cppmodel.routing.decompose import class_tables, no_idle_before
 
     rng = np.random.default_rng(9)
     g = _graph(rng, 6, 6, 1)
