@@ -75,7 +75,8 @@ def run(inst: Instance, method: str, cfg: Config | None = None, *, seed: int = 0
     budget = budget or registry.budget_for(m, params, cfg, time_limit_s, iterations)
     sorties = graph.battery_swap_min is not None and graph.max_flight_time_min is not None
     solve_graph = replace(graph, max_flight_time_min=None) if sorties else graph
-    problem = Problem(inst.name, solve_graph, prio if m.targets != "ignore" else None, cfg.solver, progress)
+    problem = Problem(inst.name, solve_graph, prio if m.targets != "ignore" else None, cfg.solver, progress,
+                      lambda name: registry.params_for(registry.get(name), cfg))
     plan = m.solve(problem, params, budget, seed).with_(method=method)
     if plan.has_routes and plan.bound_min is None:
         plan = with_proven_bound(plan, problem, cfg)
@@ -105,22 +106,31 @@ def _checked(plan: Plan, m: Method, graph: Graph, prio) -> Plan:
 
 
 def with_proven_bound(plan: Plan, problem: Problem, cfg: Config) -> Plan:
-    """A heuristic plan's bound and gap, from the exact DP's optimum of the same problem.
+    """A heuristic plan's bound and gap: the exact DP's optimum where it fits, else :mod:`cppmodel.bounds`.
 
     Heuristics prove nothing; where the DP fits (``[exact]`` limits; milliseconds at
     paper size) its optimum is a proven lower bound, so the plan reports how far it is
-    from the best possible. The status stays ``feasible``.
+    from the best possible. Larger problems get the best of the cheap bounds of
+    :func:`cppmodel.bounds.lower_bound` (farthest row out and back, workload, reach
+    across the rows), O(R log R). ``stats["bound_from"]`` names the source. The status
+    stays ``feasible``.
     """
+    from cppmodel.bounds import lower_bound
     from cppmodel.methods.exact import solve_exact, too_big
 
+    if plan.makespan_min is None or plan.makespan_min <= 0:
+        return plan
     ex = registry.params_for(registry.get("exact"), cfg)
-    if too_big(problem.graph, ex) or plan.makespan_min is None or plan.makespan_min <= 0:
-        return plan
-    best = solve_exact(problem.graph, prio=problem.prio, params=ex)
-    if not best.has_routes:
-        return plan
-    return plan.with_(bound_min=best.makespan_min, gap=relative_gap(plan.makespan_min, best.makespan_min),
-                      stats={**plan.stats, "bound_from": best.method})
+    if problem.graph.n_rows <= ex.max_rows and not too_big(problem.graph, ex, problem.prio):
+        best = solve_exact(problem.graph, prio=problem.prio, params=ex)
+        if best.has_routes:
+            return plan.with_(bound_min=best.makespan_min, gap=relative_gap(plan.makespan_min, best.makespan_min),
+                              stats={**plan.stats, "bound_from": best.method})
+    bound, name = lower_bound(problem.graph, problem.prio)
+    if plan.makespan_min < bound <= plan.makespan_min * (1 + 1e-9):
+        bound = plan.makespan_min  # equal up to rounding: the plan is optimal
+    return plan.with_(bound_min=bound, gap=relative_gap(plan.makespan_min, bound),
+                      stats={**plan.stats, "bound_from": name})
 
 
 def in_sorties(plan: Plan, graph: Graph) -> Plan:

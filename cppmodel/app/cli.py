@@ -60,7 +60,8 @@ def _solve(sub) -> None:
     s.add_argument("instance")
     s.add_argument("--uavs", type=int, help="M, overrides fleet.uavs")
     s.add_argument("--operators", type=int, help="O, overrides fleet.operators")
-    s.add_argument("--method", default="exact", choices=NAMES, help="see `cppmodel methods`")
+    s.add_argument("--method", default="auto", choices=NAMES,
+                   help="see `cppmodel methods`; auto: exact where it fits, else fast")
     s.add_argument("--config", help="TOML config (solver, options, method parameters)")
     s.add_argument("--solver", help="solver name, overrides solver.name")
     s.add_argument("--time-limit", type=float,

@@ -48,6 +48,9 @@ class Problem:
         The MILP solver, for methods that use one.
     progress : callable or None
         Called with a short line of progress on long runs (None: quiet).
+    params_of : callable or None
+        ``params_of(name)``: another method's parameters from the same config, for
+        methods that run others (``auto``, a warm start).
     """
 
     name: str
@@ -55,6 +58,7 @@ class Problem:
     prio: PriorityRows | None = None
     solver: SolverConfig = field(default_factory=SolverConfig)
     progress: Callable[[str], None] | None = None
+    params_of: Callable[[str], Any] | None = None
 
     def say(self, line: str) -> None:
         if self.progress is not None:

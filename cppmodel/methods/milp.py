@@ -1,4 +1,10 @@
-"""``--method milp``: the model file ``models/coverage.py`` as written, with the configured solver.
+"""``--method milp``: a Pyomo model file with the configured solver (``milp-priority``: targets first).
+
+Three families of model file: ``models/coverage.py`` (eqs 3-9 exactly as printed, arcs
+``X[i, j, k]``), ``models/coverage_rows.py`` (the same problem at row level, which HiGHS
+can prove at paper size) and ``models/priority_rows.py`` (targets first), and any edit
+of one of them: :func:`family` tells them apart by their components, and the data, the
+warm start and the routes follow.
 
 This is the path a researcher's edited constraints take: the abstract model is loaded
 from its file (the installed ``cppmodel.models.coverage``, or any file given with
@@ -29,7 +35,17 @@ class MilpParams:
     """The ``[milp]`` table (``--model`` overrides ``model``)."""
 
     model: str = param("coverage", "the model: a name in models/ (coverage, coverage_rows) or a .py file")
-    warm_start: bool = param(False, "start the solver from the exact (or fast) plan (HiGHS only)")
+    warm_start: bool = param(False, "start the solver from the exact plan (serpentine's beyond the DP's size)")
+    cutoff: bool = param(True, "with warm_start, a row model's T_upper becomes the start's makespan")
+
+
+@dataclass(frozen=True)
+class MilpPriorityParams:
+    """The ``[milp-priority]`` table: the targets-first row model by default."""
+
+    model: str = param("priority_rows", "the model: a name in models/ (priority_rows) or a .py file")
+    warm_start: bool = param(False, "start the solver from the priority-exact plan where the DP fits")
+    cutoff: bool = param(True, "with warm_start, T_upper becomes the start's makespan")
 
 
 def load_model(name_or_path: str = "coverage"):
@@ -113,22 +129,54 @@ def warm_start(inst, graph: Graph, seqs) -> None:
     inst.T.set_value(max(times, default=0.0))
 
 
+def family(am) -> str:
+    """Which data a model file takes: ``rows`` (``models/coverage_rows.py`` and edits of it),
+    ``priority_rows`` (``models/priority_rows.py``, targets first) or ``arcs`` (eqs 3-9 as printed)."""
+    if hasattr(am, "ROWS") and hasattr(am, "z"):
+        return "priority_rows" if hasattr(am, "q") else "rows"
+    return "arcs"
+
+
+def model_data(am, graph: Graph, prio=None) -> dict:
+    """The data dict of a model file's family for ``graph`` (and the target rows)."""
+    from cppmodel.methods import rowmodel
+
+    fam = family(am)
+    if fam == "arcs":
+        return graph.to_pyomo_data()
+    try:
+        if fam == "rows":
+            return rowmodel.pyomo_data(graph)
+        if prio is None:
+            raise InputError("this model flies targets first (models/priority_rows.py): use method milp-priority "
+                             "on an instance with [[targets]].")
+        return rowmodel.priority_data(graph, prio)
+    except InputError:
+        raise
+    except ValueError as exc:  # e.g. the row models need times that are the same both ways
+        raise InputError(str(exc)) from None
+
+
 def solve_milp(graph: Graph, solver: SolverConfig, *, instance: str = "", model: str = "coverage",
-               start: list | None = None) -> Plan:
-    """Solve a coverage model file; the plan carries the solver's bound and gap."""
+               start: list | None = None, prio=None, cutoff: bool = True, method: str = "milp") -> Plan:
+    """Solve a model file; the plan carries the solver's bound and gap."""
+    from cppmodel.methods import rowmodel
+
     check_solver(solver)
     am = load_model(model)
+    rows = family(am) != "arcs"
     t0 = time.perf_counter()
+    data = model_data(am, graph, prio)
     try:
-        inst = am.create_instance(graph.to_pyomo_data())
+        inst = am.create_instance(data)
     except Exception as exc:  # noqa: BLE001 - an edited model that does not fit the data
         raise InputError(f"model '{model}' does not accept cppmodel's data ({type(exc).__name__}: {exc}).") from None
     build = time.perf_counter() - t0
     if start is not None:
-        warm_start(inst, graph, start)
+        (rowmodel.warm_start(inst, graph, start, cutoff=cutoff) if rows else warm_start(inst, graph, start))
     res = solve(inst, solver, warm_start=start is not None)
-    stats = {"build_seconds": build, "nodes": res.nodes, "solver_message": res.message}
-    common = dict(instance=instance, method="milp", bound_min=res.bound, solve_seconds=res.seconds,
+    stats = {"build_seconds": build, "nodes": res.nodes, "solver_message": res.message, "model": model}
+    common = dict(instance=instance, method=method, bound_min=res.bound, solve_seconds=res.seconds,
                   solver=solver.name, stats=stats)
     if res.status in ("infeasible", "no_solution"):
         msg = res.message
@@ -137,23 +185,36 @@ def solve_milp(graph: Graph, solver: SolverConfig, *, instance: str = "", model:
                    f"max_flight_time_min = {graph.max_flight_time_min:g} min")
         return no_plan(status=res.status, message=msg, **common)
     try:
-        seqs = routes_from_x(inst, graph)
-    except NotWholeRows as exc:
+        seqs = rowmodel.routes(inst, graph) if rows else routes_from_x(inst, graph)
+    except ValueError as exc:  # NotWholeRows, or the row models' own sentence
         return no_plan(status="no_solution", message=f"the model's solution is not a set of whole-row routes "
-                       f"from the launch point: {exc} (eqs 4-7 keep rows whole; check your edits)", **common)
+                       f"from the launch point: {exc} (the model keeps rows whole; check your edits)", **common)
     return make_plan(graph, seqs, status=res.status, message=res.message, **common)
+
+
+def _start(problem: Problem) -> list | None:
+    """A warm start: the exact plan where the DP fits, else the serpentine split."""
+    from cppmodel.methods.exact import ExactParams, solve_exact, too_big
+    from cppmodel.methods.serpentine import solve_serpentine
+
+    ex = problem.params_of("exact") if problem.params_of is not None else ExactParams()
+    if too_big(problem.graph, ex, problem.prio) is None:
+        warm = solve_exact(problem.graph, prio=problem.prio, params=ex)
+    else:
+        warm = solve_serpentine(problem.graph)
+    return warm.sequences() if warm.has_routes else None
 
 
 def _solve(problem: Problem, params: MilpParams, budget: Budget, seed: int) -> Plan:
     solver = replace(problem.solver, time_limit_s=budget.wall_s or problem.solver.time_limit_s)
-    start = None
-    if params.warm_start:
-        from cppmodel.methods.exact import solve_exact
-
-        warm = solve_exact(problem.graph)
-        start = warm.sequences() if warm.has_routes else None
-    return solve_milp(problem.graph, solver, instance=problem.name, model=params.model, start=start)
+    start = _start(problem) if params.warm_start else None
+    name = "milp-priority" if problem.prio is not None else "milp"
+    return solve_milp(problem.graph, solver, instance=problem.name, model=params.model, start=start,
+                      prio=problem.prio, cutoff=params.cutoff, method=name)
 
 
-METHOD = Method("milp", "milp", "a Pyomo model file (models/coverage.py as printed, or your edit) with the "
-                "configured solver", _solve, MilpParams, "milp", uses_solver=True, dense=True)
+METHOD = Method("milp", "milp", "a Pyomo model file (models/coverage.py as printed, models/coverage_rows.py, "
+                "or your edit) with the configured solver", _solve, MilpParams, "milp", uses_solver=True, dense=True)
+PRIORITY = Method("milp-priority", "milp", "a targets-first Pyomo model file (models/priority_rows.py, or your "
+                  "edit) with the configured solver", _solve, MilpPriorityParams, "milp-priority", targets="need",
+                  uses_solver=True, dense=True)

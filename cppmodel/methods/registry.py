@@ -13,17 +13,20 @@ from pathlib import Path
 from cppmodel.budget import Budget
 from cppmodel.config import Config, read_config
 from cppmodel.errors import InputError
-from cppmodel.methods import aco, exact, gd, milp, priority, serpentine, uniform
+from cppmodel.methods import aco, auto, exact, fast, gd, milp, priority, serpentine, uniform
 from cppmodel.methods.base import Method
 
 METHODS: dict[str, Method] = {m.name: m for m in (
+    auto.METHOD,
     exact.EXACT,
     exact.COVERAGE,
     exact.PRIORITY_EXACT,
     milp.METHOD,
+    milp.PRIORITY,
     priority.METHOD,
     uniform.METHOD,
     serpentine.METHOD,
+    fast.METHOD,
     aco.ACO,
     aco.ACO_PRIORITY,
     gd.GD,

@@ -1,0 +1,156 @@
+"""The improvement engine of ``fast``: descent, re-splits, balancing, ruin and recreate, swaps.
+
+:class:`Search` holds one :class:`~cppmodel.routing.routes.Routes` and improves it in
+counted steps, so that a seed fixes the result:
+
+* a full descent (:mod:`cppmodel.routing.descent`) and a re-split
+  (:mod:`cppmodel.routing.resplit`), then balancing of the critical route against
+  every gap (:mod:`cppmodel.routing.balance`, small areas only);
+* steps until ``steps`` are made or ``evaluations`` units of work are spent (move
+  evaluations, and a quarter per row whose prefix sums are rebuilt: a measure that
+  is the same on any machine): mostly a ruin-and-recreate
+  step (:mod:`cppmodel.routing.lns`); one in ``swap_every`` instead, alternately, gives
+  two UAVs of different delay or speed each other's routes and repairs both, or
+  exchanges two such UAVs in the order along the area and re-splits (the cut then moves
+  work along the chain between them); with targets one in four hands a target row to
+  another UAV's head; all kept by the same record-to-record rule, the best remembered;
+* every ``resplit_every`` steps the best plan is taken up again and re-split.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from cppmodel.graph import Graph
+from cppmodel.routing import owners as own
+from cppmodel.routing.arcs import Arcs, row_neighbours
+from cppmodel.routing.balance import balance
+from cppmodel.routing.codes import TOL, better
+from cppmodel.routing.descent import Descent
+from cppmodel.routing.lns import Lns
+from cppmodel.routing.resplit import resplit
+from cppmodel.routing.routes import Routes
+
+
+class Search:
+    """Improves one start; ``params`` has the fields of :class:`cppmodel.methods.fast.FastParams`."""
+
+    def __init__(self, graph: Graph, prio, routes, nhead, order, params, seed: int, clock) -> None:
+        self.graph, self.prio, self.p, self.clock = graph, prio, params, clock
+        self.rng = np.random.default_rng(seed)
+        self.s = Routes(Arcs(graph), routes, nhead)
+        self.order = list(order)
+        self.d = Descent(self.s, row_neighbours(graph, params.neighbours), params.segment)
+        self.lns = Lns(self.s, self.d, self.rng, size=min(params.ruin, graph.n_rows), scatter=params.scatter)
+        self.best = (self.s.key, self.s.routes(), list(self.s.nhead))
+        self.resplits = self.owner_moves = self.swaps = 0
+
+    def work(self) -> int:
+        """Work done so far, in move evaluations (a row's prefix sums rebuilt counts a quarter)."""
+        return self.d.evaluations + self.s.rebuilt // 4
+
+    def remember(self) -> None:
+        if better(self.s.key, self.best[0]):
+            self.best = (self.s.key, self.s.routes(), list(self.s.nhead))
+
+    def resplit(self) -> None:
+        """Cut the joined routes again and balance the critical route; descend after each change."""
+        cut, order = resplit(self.graph, self.s, self.order, self.p.swaps)
+        if np.isfinite(cut.makespan) and cut.makespan < self.s.makespan - TOL and self.s.excess <= TOL:
+            self.s.load(cut.routes, self.s.nhead)
+            self.order = order
+            self.resplits += 1
+            self.d.run(10 ** 9, self.clock)
+        if balance(self.s, max_rows=self.p.balance_rows):
+            self.d.run(10 ** 9, self.clock)
+        self.remember()
+
+    def _keep(self, old, slack: float) -> bool:
+        """Record-to-record travel: keep a change that improves, or stays within slack of the best."""
+        new = self.s.key
+        near = slack > 0 and new[0] <= old[0] + 1e-9 and new[1] <= (1 + slack) * self.best[0][1]
+        if better(new, old) or near:
+            self.s.commit()
+            return True
+        self.s.rollback()
+        return False
+
+    def owner_step(self, slack: float) -> None:
+        """Hand one target row to another UAV's head, then repair around it."""
+        s, prio = self.s, self.prio
+        i, b = int(self.rng.integers(len(prio.rows))), int(self.rng.integers(self.graph.uavs))
+        old = s.key
+        s.checkpoint()
+        if not own.move_target(s, prio, i, b):
+            s.commit()
+            return
+        r = prio.rows[i]
+        self.d.run(10_000, self.clock, rows=[r] + self.d.nb[r])
+        self.owner_moves += self._keep(old, slack)
+
+    def swap_step(self, slack: float) -> None:
+        """Exchange two UAVs of different delay or speed in the order along the area, re-split, descend.
+
+        The pieces of the joined routes then go to other UAVs, and the cut moves work
+        along the whole chain between them; kept by the record-to-record rule.
+        """
+        s, A = self.s, self.s.A
+        if self.graph.uavs < 2:
+            return
+        x, y = (int(v) for v in self.rng.choice(self.graph.uavs, 2, replace=False))
+        a, b = self.order[x], self.order[y]
+        if (A.delay[a], A.cls[a]) == (A.delay[b], A.cls[b]) or s.nhead[a] or s.nhead[b] or s.excess > TOL:
+            return
+        perm = self.order[:]
+        perm[x], perm[y] = b, a
+        cut, order = resplit(self.graph, s, self.order, 0, perm)
+        if not np.isfinite(cut.makespan):
+            return
+        old, before = s.key, self.order
+        s.checkpoint()
+        s.replace({k: list(r) for k, r in enumerate(cut.routes)})
+        self.order = order
+        self.d.run(10 ** 9, self.clock)
+        if self._keep(old, slack):
+            self.swaps += 1
+        else:
+            self.order = before
+
+    def route_step(self, slack: float) -> None:
+        """Give two UAVs of different delay or speed each other's routes (heads too), then repair both."""
+        s, A = self.s, self.s.A
+        if self.graph.uavs < 2:
+            return
+        a, b = (int(x) for x in self.rng.choice(self.graph.uavs, 2, replace=False))
+        if (A.delay[a], A.cls[a]) == (A.delay[b], A.cls[b]) or not (s.r[a] or s.r[b]):
+            return
+        old = s.key
+        s.checkpoint()
+        ra, rb, ha, hb = s.r[a], s.r[b], s.nhead[a], s.nhead[b]
+        s.replace({a: rb, b: ra}, heads={a: hb, b: ha})
+        self.d.run(10_000, self.clock, rows=[o >> 1 for o in ra + rb])
+        self.swaps += self._keep(old, slack)
+
+    def run(self, steps: int, evaluations: int) -> int:
+        """The first descent and re-split, then up to ``steps`` steps within ``evaluations``; the steps made."""
+        self.d.run(10 ** 9, self.clock)
+        self.remember()
+        self.resplit()
+        start, done = self.work(), 0
+        while done < steps and self.work() - start < evaluations and not self.clock.expired():
+            done += 1
+            slack = self.p.slack * max(0.0, 1 - (self.work() - start) / evaluations)
+            if self.prio is not None and self.rng.random() < 0.25:
+                self.owner_step(slack)
+            elif done % self.p.swap_every == 0:  # alternately: two routes change UAVs, two UAVs change places
+                (self.route_step if (done // self.p.swap_every) % 2 else self.swap_step)(slack)
+            else:
+                self.lns.step(self.clock, slack, self.best[0][1])
+            self.remember()
+            if done % self.p.resplit_every == 0:
+                self.s.load(self.best[1], self.best[2])
+                self.resplit()
+        self.s.load(self.best[1], self.best[2])
+        self.resplit()
+        self.s.load(self.best[1], self.best[2])
+        return done

@@ -1,0 +1,118 @@
+"""Lower bounds of :mod:`cppmodel.bounds`: never above the exact optimum, and what the pipeline reports."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from conftest import graph_of, random_rows, rows_instance
+from cppmodel.bounds import lower_bound, out_and_back, reach, workload
+from cppmodel.graph import Graph
+from cppmodel.methods.exact import solve_exact
+from cppmodel.plans.targets import PriorityRows
+
+BOUNDS = {"out-and-back": out_and_back, "workload": workload, "reach": reach}
+
+
+def parallel_rows(rng: np.random.Generator, n: int) -> list:
+    """``n`` rows on lines 150 m apart, ragged ends, some lines in two segments."""
+    rows, line = [], 0
+    while len(rows) < n:
+        y = 75.0 + 150.0 * line
+        x0 = float(rng.uniform(0, 400))
+        x1 = x0 + float(rng.uniform(400, 2500))
+        if rng.random() < 0.25 and len(rows) + 2 <= n:
+            m = float(rng.uniform(x0 + 100, x1 - 200))
+            rows += [((x0, y), (m, y)), ((m + 100.0, y), (x1, y))]
+        else:
+            rows.append(((x0, y), (x1, y)))
+        line += 1
+    return rows
+
+
+def instance(seed: int) -> Graph:
+    """Seeded: 2-8 rows (parallel or not), 1-4 UAVs, 1-2 operators, mixed speeds, wind, launch anywhere."""
+    rng = np.random.default_rng(seed)
+    n, uavs, ops = int(rng.integers(2, 9)), int(rng.integers(1, 5)), int(rng.integers(1, 3))
+    rows = parallel_rows(rng, n) if seed % 3 else random_rows(rng, n)
+    g = graph_of(rows_instance(rows, uavs=uavs, operators=ops, launch=tuple(rng.uniform(-800, 2000, 2)),
+                               setup=float(rng.choice([0.0, 2.0, 5.0]))))
+    v = g.airspeed * (rng.uniform(0.7, 1.4, uavs) if seed % 4 == 1 else 1.0)
+    wind = tuple(float(w) for w in rng.uniform(-0.35, 0.35, 2) * float(v.min())) if seed % 2 else (0.0, 0.0)
+    return Graph(g.points, v, g.setup_time_min, g.operators, None, wind)
+
+
+@pytest.mark.parametrize("seed", range(0, 120, 10))
+def test_every_bound_below_the_optimum(seed):
+    """Each bound stays at or below exact's optimum on ten seeded instances."""
+    for s in range(seed, seed + 10):
+        g = instance(s)
+        best = solve_exact(g).makespan_min
+        for name, bound in BOUNDS.items():
+            assert bound(g) <= best * (1 + 1e-9), f"{name} above the optimum on instance {s}"
+
+
+@pytest.mark.parametrize("seed", [3, 7, 11, 19, 23])
+def test_bounds_below_the_optimum_with_a_flight_limit(seed):
+    """A binding flight limit only raises the optimum; the bounds that use it stay below."""
+    g0 = instance(seed)
+    free = solve_exact(g0)
+    g = dataclasses.replace(g0, max_flight_time_min=0.9 * max(u.flight_min for u in free.uavs))
+    best = solve_exact(g)
+    if best.has_routes:
+        assert lower_bound(g)[0] <= best.makespan_min * (1 + 1e-9)
+
+
+@pytest.mark.parametrize("seed", [2, 5, 8, 14, 17])
+def test_bounds_below_the_targets_first_optimum(seed):
+    """With targets first (fixed entries, max_per_uav) the bound stays below priority-exact."""
+    g = instance(seed)
+    rows = tuple(range(0, g.n_rows, 3))
+    prio = PriorityRows(rows, tuple(bool(r % 2) for r in rows), (2,) * len(rows), 3)
+    best = solve_exact(g, prio=prio)
+    if best.has_routes:
+        assert lower_bound(g, prio)[0] <= best.makespan_min * (1 + 1e-9)
+
+
+def test_reach_needs_parallel_rows():
+    """The reach bound says nothing (0) when rows are not parallel, and is positive when they are."""
+    rng = np.random.default_rng(0)
+    assert reach(graph_of(rows_instance(random_rows(rng, 6)))) == 0.0
+    assert reach(graph_of(rows_instance(parallel_rows(rng, 6)))) > 0.0
+
+
+def test_lower_bound_names_its_argument():
+    """lower_bound returns the largest bound and its name."""
+    g = graph_of(rows_instance(parallel_rows(np.random.default_rng(1), 30), uavs=4, operators=2,
+                               launch=(-300.0, -300.0)))
+    value, name = lower_bound(g)
+    assert name in BOUNDS and value == pytest.approx(max(b(g) for b in BOUNDS.values()))
+
+
+def test_reach_is_tight_on_a_long_area():
+    """On 300 parallel rows the reach bound is within 5 % of a fast plan (it models what dominates)."""
+    from cppmodel.methods.fast import FastParams, solve_fast
+
+    rng = np.random.default_rng(2)
+    rows = [((float(rng.uniform(0, 300)), 75.0 + 150 * i), (float(rng.uniform(2000, 2600)), 75.0 + 150 * i))
+            for i in range(300)]
+    g = graph_of(rows_instance(rows, uavs=10, operators=2, launch=(-300.0, -300.0)))
+    plan = solve_fast(g, params=FastParams(iterations=20))
+    assert reach(g) <= plan.makespan_min
+    assert reach(g) >= 0.95 * plan.makespan_min
+
+
+def test_pipeline_reports_the_bound_beyond_the_dp():
+    """Above the DP's size the pipeline attaches lower_bound's value, its name and the gap."""
+    from cppmodel.config import Config
+    from cppmodel.pipeline import run
+
+    rng = np.random.default_rng(4)
+    inst = rows_instance(parallel_rows(rng, 24), uavs=3, operators=2, launch=(-300.0, -300.0))
+    res = run(inst, "fast", Config(sections={"fast": {"iterations": 20}}))
+    p = res.plan
+    value, name = lower_bound(res.graph)
+    assert p.stats["bound_from"] == name and p.bound_min == pytest.approx(value)
+    assert 0.0 <= p.gap < 1.0 and p.bound_min <= p.makespan_min
