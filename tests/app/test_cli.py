@@ -144,12 +144,14 @@ def test_solve_json_without_targets():
 
 
 def test_solve_out_writes_plan_json_and_turning_points(tmp_path):
-    """--out DIR writes the plan JSON and a turning-point CSV that lists every route's points in order."""
+    """--out DIR writes the plan JSON and a turning-point CSV; the default method is auto, which says what ran."""
     d, proc = cli_json("solve", DATA / "tiny_square.toml", "--out", tmp_path)
     assert proc.returncode == 0
-    plan = json.loads((tmp_path / "tiny_square_exact.json").read_text())
+    assert d["method"] == "auto" and d["stats"]["ran"] == "exact" and d["status"] == "optimal"
+    plan = json.loads((tmp_path / "tiny_square_auto.json").read_text())
     assert plan["makespan_min"] == d["makespan_min"] and plan["uavs"] == d["uavs"]
-    with open(tmp_path / "tiny_square_exact_turning_points.csv", newline="") as fh:
+    assert (tmp_path / "tiny_square_auto.html").is_file()
+    with open(tmp_path / "tiny_square_auto_turning_points.csv", newline="") as fh:
         table = list(csv.DictReader(fh))
     for u in d["uavs"]:
         pts = [(float(r["x"]), float(r["y"])) for r in table if int(r["uav"]) == u["uav"]]

@@ -37,7 +37,7 @@ def test_solve_export_with_altitude(tmp_path):
     """With --altitude and --origin a metric plan exports, named as `cppmodel export` names it."""
     proc = cli("solve", TINY, "--export", "kml", "--origin", "114.5,10.4", "--altitude", "90", "--out", tmp_path)
     assert proc.returncode == 0, proc.stderr
-    assert [p.name for p in tmp_path.glob("*.kml")] == ["tiny-three-rows_exact.kml"]  # the slug of docs/export.md
+    assert [p.name for p in tmp_path.glob("*.kml")] == ["tiny-three-rows_auto.kml"]  # the slug of docs/export.md
 
 
 def test_rows_with_an_area_is_an_error():
