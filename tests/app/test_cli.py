@@ -147,7 +147,7 @@ def test_solve_out_writes_plan_json_and_turning_points(tmp_path):
     """--out DIR writes the plan JSON and a turning-point CSV; the default method is auto, which says what ran."""
     d, proc = cli_json("solve", DATA / "tiny_square.toml", "--out", tmp_path)
     assert proc.returncode == 0
-    assert d["method"] == "auto" and d["stats"]["ran"] == "exact" and d["status"] == "optimal"
+    assert d["method"] == "auto" and d["stats"]["ran"] == "priority-exact" and d["status"] == "optimal"  # it has targets
     plan = json.loads((tmp_path / "tiny_square_auto.json").read_text())
     assert plan["makespan_min"] == d["makespan_min"] and plan["uavs"] == d["uavs"]
     assert (tmp_path / "tiny_square_auto.html").is_file()
