@@ -151,7 +151,6 @@ def cmd_evaluate(args) -> int:
 def cmd_dat(args) -> int:
     from cppmodel.app.io import write_text
     from cppmodel.area.geometry import generate_rows
-    from cppmodel.datfile import dat_text
     from cppmodel.pipeline import graph_of, load_config
 
     if args.output:
@@ -166,22 +165,34 @@ def cmd_dat(args) -> int:
     rows = generate_rows(inst).rows
     check_dense(len(rows), inst.fleet.uavs, f"dat --model {args.model}", cfg.limits.max_dense_mb)
     graph = graph_of(inst, rows)
-    if args.model == "priority":
-        from cppmodel.methods.priority import decomposition_data
-        from cppmodel.methods.registry import get, params_for
-        from cppmodel.pipeline import target_rule
-        from cppmodel.plans.targets import priority_rows
-
-        prio = priority_rows(inst, rows, target_rule(inst, cfg), cfg.max_targets_per_uav)
-        data, _ = decomposition_data(graph, prio, params_for(get("priority"), cfg).max_rows)
-        text = dat_text(data, f"cppmodel decomposition data for models/priority.py: {inst.name}")
-    else:
-        text = graph.to_dat()
+    text = _dat_text(args.model, inst, rows, graph, cfg)
     if args.output:
         write_text(args.output, text)
     else:
         sys.stdout.write(text)
     return 0
+
+
+def _dat_text(model: str, inst, rows, graph, cfg) -> str:
+    """The .dat of one model file for this instance: the printed model, the row models, the decomposition."""
+    from cppmodel.datfile import dat_text
+    from cppmodel.pipeline import target_rule
+    from cppmodel.plans.targets import priority_rows
+
+    if model == "coverage":
+        return graph.to_dat()
+    from cppmodel.methods.milp import load_model, model_data
+
+    prio = priority_rows(inst, rows, target_rule(inst, cfg), cfg.max_targets_per_uav)
+    if model == "priority":
+        from cppmodel.methods.priority import decomposition_data
+        from cppmodel.methods.registry import get, params_for
+
+        data, _ = decomposition_data(graph, prio, params_for(get("priority"), cfg).max_rows)
+        return dat_text(data, f"cppmodel decomposition data for models/priority.py: {inst.name}")
+    name = "coverage_rows" if model == "rows" else model
+    return dat_text(model_data(load_model(name), graph, prio),
+                    f"cppmodel data for models/{name}.py: {inst.name} (node 0 = launch, 2r+1/2r+2 = row r's ends)")
 
 
 def _origin(text: str | None):
