@@ -1,0 +1,50 @@
+"""The row models through the command line: milp, milp-priority and dat, against the exact DP."""
+
+from __future__ import annotations
+
+import shutil
+import subprocess
+
+import pytest
+
+from conftest import DATA, INSTANCES, cli, cli_json
+
+HONGXIU = INSTANCES / "printed" / "hongxiu_printed.toml"
+
+
+@pytest.mark.parametrize("model", ["coverage_rows", str(INSTANCES.parent / "models" / "coverage_rows.py")])
+def test_milp_with_the_row_model_proves_the_dp_optimum(model):
+    """--method milp --model coverage_rows (by name or file): optimal, equal to exact."""
+    d, proc = cli_json("solve", HONGXIU, "--uavs", "3", "--operators", "2", "--method", "milp", "--model", model)
+    ex, _ = cli_json("solve", HONGXIU, "--uavs", "3", "--operators", "2", "--method", "exact")
+    assert proc.returncode == 0 and d["status"] == "optimal"
+    assert d["makespan_min"] == pytest.approx(ex["makespan_min"], abs=1e-5)
+
+
+def test_milp_priority_proves_the_targets_first_optimum():
+    """--method milp-priority (models/priority_rows.py) equals priority-exact."""
+    d, proc = cli_json("solve", HONGXIU, "--uavs", "3", "--operators", "2", "--method", "milp-priority")
+    ex, _ = cli_json("solve", HONGXIU, "--uavs", "3", "--operators", "2", "--method", "priority-exact")
+    assert proc.returncode == 0 and d["status"] == "optimal"
+    assert d["makespan_min"] == pytest.approx(ex["makespan_min"], abs=1e-5)
+
+
+def test_warm_start_and_cutoff_from_the_config(tmp_path):
+    """[milp] warm_start and cutoff: the same proven optimum."""
+    cfg = tmp_path / "c.toml"
+    cfg.write_text('[milp]\nmodel = "coverage_rows"\nwarm_start = true\ncutoff = true\n')
+    d, proc = cli_json("solve", DATA / "tiny_rows6_3uav.toml", "--method", "milp", "--config", cfg)
+    ex, _ = cli_json("solve", DATA / "tiny_rows6_3uav.toml", "--method", "exact")
+    assert proc.returncode == 0 and d["status"] == "optimal"
+    assert d["makespan_min"] == pytest.approx(ex["makespan_min"], abs=1e-5)
+
+
+@pytest.mark.skipif(shutil.which("pyomo") is None, reason="the pyomo command is not on PATH")
+def test_dat_for_the_row_model_runs_under_pyomo_solve(tmp_path):
+    """cppmodel dat --model rows writes a .dat that `pyomo solve models/coverage_rows.py` proves."""
+    dat = tmp_path / "hx.dat"
+    assert cli("dat", HONGXIU, "--model", "rows", "--uavs", "2", "-o", dat).returncode == 0
+    r = subprocess.run(["pyomo", "solve", str(INSTANCES.parent / "models" / "coverage_rows.py"), str(dat),
+                        "--solver=highs"], capture_output=True, text=True, cwd=tmp_path, timeout=300)
+    assert r.returncode == 0, r.stderr
+    assert "optimal" in (tmp_path / "results.yml").read_text()
