@@ -188,7 +188,7 @@ def toml_text(data: dict) -> str:
 def suite(max_rows: int = 10_000) -> list[Spec]:
     """The benchmark suite, smallest first."""
     specs = [Spec("convex", 20, 2), Spec("convex", 20, 4), Spec("square", 20, 4), Spec("concave", 24, 4),
-             Spec("convex", 20, 4, launch="mid"), Spec("convex", 20, 4, endurance=25.0),
+             Spec("convex", 20, 4, launch="mid"), Spec("convex", 20, 6, endurance=19.0),
              Spec("convex", 20, 3, wind=True, speeds=True), Spec("convex", 20, 4, targets=3),
              Spec("convex", 50, 4), Spec("convex", 50, 10), Spec("holes", 50, 6), Spec("strip", 50, 6),
              Spec("convex", 100, 10), Spec("concave", 100, 6), Spec("holes", 100, 10), Spec("strip", 100, 10),

@@ -65,12 +65,15 @@ def _best_move(s: Routes, a: int, seg_max: int) -> tuple | None:
 
 
 def balance(s: Routes, max_rounds: int = 50, seg_max: int = 2, max_rows: int = 400) -> int:
-    """Best-improvement rounds on the critical route; the moves applied (0 above ``max_rows`` rows)."""
+    """Best-improvement rounds on the critical route (the longest flight while one is over the
+    flight limit); the moves applied (0 above ``max_rows`` rows)."""
     if len(s.own) > max_rows:
         return 0
     done = 0
     for _ in range(max_rounds):
-        found = _best_move(s, s.critical(), seg_max)
+        # the route over the flight limit first, else the critical one
+        worst = max(range(len(s.r)), key=lambda k: (s.flight[k], -k)) if s.excess > 1e-9 else s.critical()
+        found = _best_move(s, worst, seg_max)
         if found is None:
             break
         found[1](s, *found[2])
