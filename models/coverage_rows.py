@@ -7,7 +7,8 @@ that a MILP solver can prove it at the paper's size. Nodes are numbered as in
 WHICH legs it flies matters, not their direction: x[i, j, k] = 1 when UAV k flies the
 leg between nodes i < j (a launch leg when i = 0), z[r, k] = 1 when it flies row r.
 
-    T_k = sum_r tau_r z_rk + sum_ij tau_ij x_ijk + d_k y_k,  d_k = t_s ceil(k/O)  (eq 3)
+    T_k = sum_r tau_r z_rk + sum_ij tau_ij x_ijk + d_k y_k,  d_k = t_s ceil(k/O)  (eq 3;
+          tau_ij = C_ij / V_ij^k in minutes, tau_r that of row r between its own ends)
     min T, T >= T_k                                        (T(G) = max_k T_k)
     eq4_7_row_once      sum_k z_rk = 1: every row, both its ends, flown whole by one UAV
     eq5_turning_point   sum_j x_ijk = z_rk at each end i of row r: the UAV arrives at one

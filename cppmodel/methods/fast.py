@@ -64,7 +64,7 @@ class FastParams:
     """Settings of ``fast`` (the ``[fast]`` config table); ``--iterations`` overrides ``iterations``."""
 
     iterations: int = param(1000, "improvement steps at most (--iterations)")
-    row_steps: int = param(60_000, "and at most row_steps / rows of them (fewer on big areas), at least 20")
+    row_steps: int = param(30_000, "and at most row_steps / rows of them (fewer on big areas), at least 20")
     evaluations: int = param(300_000, "and this much work in them: move evaluations, a quarter per row rebuilt")
     neighbours: int = param(8, "nearest rows each row is tried next to")
     segment: int = param(3, "longest run of rows a relocation moves")

@@ -4,11 +4,13 @@ A local search evaluates millions of single arcs; a numpy call per arc costs mor
 the arithmetic. :class:`Arcs` keeps the node coordinates as Python floats and one
 closure per speed class (UAVs with equal airspeeds have equal times), so an arc costs
 one ``math.hypot`` and, under wind, the crab-angle ground speed of
-:func:`cppmodel.graph.ground_speed`. Memory is O(N + M).
+:func:`cppmodel.graph.ground_speed` (remembered for up to 500,000 arcs, as it costs
+more than the lookup). Memory is O(N + M) plus that bounded memo.
 
 :func:`row_neighbours` lists, for every row, the ``k`` rows whose ends lie nearest to
-its ends (a uniform grid over the turning points, O(R k) expected time and memory):
-the candidate partners of every move, so no R x R table is ever built.
+its ends (a uniform grid over the turning points, O(R k) expected time and memory;
+up to 1,500 rows, chunks of all pairs, which numpy does faster): the candidate
+partners of every move, so no R x R table is ever built.
 """
 
 from __future__ import annotations
@@ -34,14 +36,24 @@ def _arc_function(xs: list[float], ys: list[float], airspeed: float, wind: tuple
 
         return plain
     c2 = airspeed * airspeed - wx * wx - wy * wy
+    n = len(xs)
+    memo: dict[int, float] = {}  # wind makes an arc dearer than a lookup; bounded
+    get = memo.get
 
     def windy(i: int, j: int) -> float:
+        key = i * n + j
+        v = get(key)
+        if v is not None:
+            return v
         dx, dy = xs[j] - xs[i], ys[j] - ys[i]
         d = math.hypot(dx, dy)
         if d == 0.0:
             return 0.0
         along = (wx * dx + wy * dy) / d
-        return d / (along + math.sqrt(c2 + along * along))
+        if len(memo) > 500_000:
+            memo.clear()
+        v = memo[key] = d / (along + math.sqrt(c2 + along * along))
+        return v
 
     return windy
 
@@ -113,6 +125,8 @@ def row_neighbours(graph: Graph, k: int = 8) -> list[list[int]]:
     if k <= 0:
         return [[] for _ in range(R)]
     ends = graph.points[1:].reshape(R, 2, 2)
+    if R <= 1500:
+        return _brute(ends, k)
     lo, hi = graph.points[1:].min(axis=0), graph.points[1:].max(axis=0)
     span = np.maximum(hi - lo, 1e-9)
     cell = max(float(np.sqrt(span[0] * span[1] / max(R, 1))), float(span.max()) / max(2 * R, 1), 1e-9)
@@ -124,6 +138,25 @@ def row_neighbours(graph: Graph, k: int = 8) -> list[list[int]]:
             grid.setdefault((int(cx[r, e]), int(cy[r, e])), []).append(r)
     gmax = int(max(cx.max(), cy.max())) + 1
     return [_nearest(r, ends, grid, cx[r], cy[r], cell, k, gmax) for r in range(R)]
+
+
+def _brute(ends: np.ndarray, k: int, chunk: int = 128) -> list[list[int]]:
+    """The same lists by chunks of all pairs (O(R^2) time, O(chunk R) memory): faster for small R."""
+    R = len(ends)
+    out: list[list[int]] = []
+    for lo in range(0, R, chunk):
+        blk = ends[lo:lo + chunk]
+        d = np.full((len(blk), R), np.inf)
+        for a in (0, 1):
+            for b in (0, 1):
+                dx = blk[:, a, 0][:, None] - ends[None, :, b, 0]
+                dy = blk[:, a, 1][:, None] - ends[None, :, b, 1]
+                np.minimum(d, np.hypot(dx, dy), out=d)
+        d[np.arange(len(blk)), lo + np.arange(len(blk))] = np.inf
+        part = np.sort(np.argpartition(d, k - 1, axis=1)[:, :k], axis=1)  # k <= R - 1: never the row itself
+        order = np.argsort(np.take_along_axis(d, part, axis=1), axis=1, kind="stable")  # ties by index
+        out += np.take_along_axis(part, order, axis=1).tolist()
+    return out
 
 
 def _nearest(r: int, ends: np.ndarray, grid: dict, cx, cy, cell: float, k: int, gmax: int) -> list[int]:

@@ -36,8 +36,8 @@ def _apply_swap(s: Routes, a: int, i: int, b: int, j: int, fa: bool, fb: bool) -
     s.replace({a: ra, b: rb})
 
 
-def _best_move(s: Routes, a: int, seg_max: int) -> tuple | None:
-    """The best improving relocation or exchange out of route a, as (key, apply, args)."""
+def _best_move(s: Routes, a: int, seg_max: int, count: list[int]) -> tuple | None:
+    """The best improving relocation or exchange out of route a, as (key, apply, args); counts evaluations."""
     best = None
     key = s.key
     ca, ha = s.r[a], s.nhead[a]
@@ -53,29 +53,31 @@ def _best_move(s: Routes, a: int, seg_max: int) -> tuple | None:
                     for rev in (False, True):
                         ch = mv.relocate(s, a, i, i + ln - 1, b, g, rev)
                         k = s.trial(ch)
+                        count[0] += 1
                         if better(k, key) and (best is None or better(k, best[0])):
                             best = (k, mv.apply_relocate, (a, i, i + ln - 1, b, g, rev))
             for j in range(hb, len(cb)):
                 for fa in (False, True):
                     for fb in (False, True):
                         k = s.trial(_swap(s, a, i, b, j, fa, fb))
+                        count[0] += 1
                         if better(k, key) and (best is None or better(k, best[0])):
                             best = (k, _apply_swap, (a, i, b, j, fa, fb))
     return best
 
 
-def balance(s: Routes, max_rounds: int = 50, seg_max: int = 2, max_rows: int = 400) -> int:
+def balance(s: Routes, max_rounds: int = 50, seg_max: int = 2, max_rows: int = 400) -> tuple[int, int]:
     """Best-improvement rounds on the critical route (the longest flight while one is over the
-    flight limit); the moves applied (0 above ``max_rows`` rows)."""
+    flight limit); (moves applied, moves evaluated), (0, 0) above ``max_rows`` rows."""
     if len(s.own) > max_rows:
-        return 0
-    done = 0
+        return 0, 0
+    done, count = 0, [0]
     for _ in range(max_rounds):
         # the route over the flight limit first, else the critical one
         worst = max(range(len(s.r)), key=lambda k: (s.flight[k], -k)) if s.excess > 1e-9 else s.critical()
-        found = _best_move(s, worst, seg_max)
+        found = _best_move(s, worst, seg_max, count)
         if found is None:
             break
         found[1](s, *found[2])
         done += 1
-    return done
+    return done, count[0]

@@ -3,11 +3,14 @@
 Candidates come from the geometry: a row is tried next to its nearest rows
 (:func:`~cppmodel.routing.arcs.row_neighbours`), wherever they are flown, so one pass
 costs O(R k s) evaluations, never O(R^2). A row whose moves all fail goes to sleep and
-wakes up when a move changes an arc next to it or a neighbour, or when its route becomes
-the critical one (the min-max objective then looks at it anew). A move is taken when it
-lowers (excess over the flight limit, makespan, sum of UAV times) lexicographically
-(:func:`cppmodel.routing.codes.better`), so the descent cannot cycle; the order of the
-scan is fixed, so the result depends on nothing but the start.
+wakes up when a move changes an arc next to it, or (in a full descent) when its route
+becomes the critical one (the min-max objective then looks at it anew). Moves inside
+a route are taken when the route gets shorter; moves between routes when they lower
+(excess over the flight limit, makespan, sum of UAV times) lexicographically
+(:func:`cppmodel.routing.codes.better`); cheap necessary conditions reject most
+candidates before they are evaluated in full. No criterion ever drifts up, so the
+descent cannot cycle; the order of the scan is fixed, so the result depends on
+nothing but the start.
 """
 
 from __future__ import annotations

@@ -44,10 +44,11 @@ class Search:
         self.lns = Lns(self.s, self.d, self.rng, size=min(params.ruin, graph.n_rows), scatter=params.scatter)
         self.best = (self.s.key, self.s.routes(), list(self.s.nhead))
         self.resplits = self.owner_moves = self.swaps = 0
+        self.extra = 0  # evaluations made outside the descent (balancing)
 
     def work(self) -> int:
         """Work done so far, in move evaluations (a row's prefix sums rebuilt counts a quarter)."""
-        return self.d.evaluations + self.s.rebuilt // 4
+        return self.d.evaluations + self.extra + self.s.rebuilt // 4
 
     def remember(self) -> None:
         if better(self.s.key, self.best[0]):
@@ -61,7 +62,9 @@ class Search:
             self.order = order
             self.resplits += 1
             self.d.run(10 ** 9, self.clock)
-        if balance(self.s, max_rows=self.p.balance_rows):
+        moved, tried = balance(self.s, max_rows=self.p.balance_rows)
+        self.extra += tried
+        if moved:
             self.d.run(10 ** 9, self.clock)
         self.remember()
 
@@ -110,7 +113,8 @@ class Search:
         s.checkpoint()
         s.replace({k: list(r) for k, r in enumerate(cut.routes)})
         self.order = order
-        self.d.run(10 ** 9, self.clock)
+        near = set(s.touched)  # rows next to the new cut points, and their neighbours
+        self.d.run(10 ** 9, self.clock, rows=sorted(near.union(*(self.d.nb[r] for r in near))))
         if self._keep(old, slack):
             self.swaps += 1
         else:
