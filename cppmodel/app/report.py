@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import pandas as pd
-
 from cppmodel.pipeline import Run
 from cppmodel.plans.planfile import file_sha256, with_checksum
 
@@ -73,7 +71,7 @@ def _version() -> str:
         return "unknown"
 
 
-def turning_points(d: dict, **extra) -> pd.DataFrame:
+def turning_points(d: dict, **extra) -> "pandas.DataFrame":
     """Each UAV's turning points in flown order (launch point excluded), like Appendix B.
 
     ``d`` is a plan dict (:func:`plan_dict`): points in the instance's own coordinates.
@@ -84,6 +82,8 @@ def turning_points(d: dict, **extra) -> pd.DataFrame:
         for i, (x, y) in enumerate(pts, start=1):
             rows.append({**extra, "uav": u["uav"], "point": i, "x": round(x, 6), "y": round(y, 6),
                          "row": u["rows"][(i - 1) // 2]})
+    import pandas as pd  # here, not at the top: solve and export need no pandas
+
     return pd.DataFrame(rows, columns=[*extra, "uav", "point", "x", "y", "row"])
 
 

@@ -6,14 +6,24 @@
 - :mod:`.grid` and :mod:`.families`: a grid file (``instances/reproduce.toml``'s format and
   more) expanded into tasks, generated instance families;
 - :mod:`.report`: tables and figures from ``results.csv``; :mod:`.cli`: the command.
+
+The names below are imported on first use (PEP 562): the engine brings Dask and pandas,
+which the CLI's other commands should not wait for.
 """
 
-from cppmodel.app.campaign.engine import CLUSTER_CONFIG, assemble, read_plan, run_campaign
-from cppmodel.app.campaign.families import GENERATORS, ConvexFamily
-from cppmodel.app.campaign.grid import expand_grid
-from cppmodel.app.campaign.report import report, summarize
-from cppmodel.app.campaign.task import COLUMNS, FAILED, Task, library, task_key
-from cppmodel.app.campaign.worker import run_task, solve_task
+from importlib import import_module
 
-__all__ = ["CLUSTER_CONFIG", "COLUMNS", "FAILED", "GENERATORS", "ConvexFamily", "Task", "assemble", "expand_grid",
-           "library", "read_plan", "report", "run_campaign", "run_task", "solve_task", "summarize", "task_key"]
+_WHERE = {"CLUSTER_CONFIG": "engine", "assemble": "engine", "read_plan": "engine", "run_campaign": "engine",
+          "GENERATORS": "families", "ConvexFamily": "families", "expand_grid": "grid",
+          "report": "report", "summarize": "report", "COLUMNS": "task", "FAILED": "task", "Task": "task",
+          "library": "task", "task_key": "task", "run_task": "worker", "solve_task": "worker"}
+
+__all__ = sorted(_WHERE)
+
+
+def __getattr__(name: str):
+    if name not in _WHERE:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    value = getattr(import_module(f"{__name__}.{_WHERE[name]}"), name)
+    globals()[name] = value
+    return value

@@ -1,4 +1,7 @@
 """``cppmodel bench GRID.toml --out DIR`` and ``cppmodel bench report DIR``.
+
+The engine (Dask) and the report (pandas) are imported when ``bench`` runs, not when
+the CLI starts: every other command would otherwise pay about 0.3 s for them.
 """
 
 from __future__ import annotations
@@ -6,9 +9,6 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from cppmodel.app.campaign.engine import run_campaign
-from cppmodel.app.campaign.grid import expand_grid
-from cppmodel.app.campaign.report import report
 from cppmodel.app.campaign.task import FAILED
 from cppmodel.errors import InputError
 
@@ -35,6 +35,10 @@ def add_bench_parser(subparsers) -> argparse.ArgumentParser:
 
 def cmd_bench(args: argparse.Namespace) -> int:
     """``cppmodel bench``: run a campaign (then report on it), or only report."""
+    from cppmodel.app.campaign.engine import run_campaign
+    from cppmodel.app.campaign.grid import expand_grid
+    from cppmodel.app.campaign.report import report
+
     if args.grid == "report":
         if args.dir is None:
             raise InputError("bench report needs the campaign folder: cppmodel bench report DIR.")
