@@ -142,18 +142,36 @@ def _parallel_frame(graph: Graph):
     return u, n, y[:, 0], np.linalg.norm(ends[:, 1] - ends[:, 0], axis=1)
 
 
-def _rates(graph: Graph, u: np.ndarray, n: np.ndarray, alpha: float) -> tuple[np.ndarray, np.ndarray]:
-    """Per UAV: minutes per metre of row (c_k) and per metre of reach across (round trip, times alpha)."""
-    from cppmodel.graph import ground_speed
+def _largest_b(a: float, s_u: float, s_y: float, v: float, wu: float, wn: float) -> float:
+    """The largest b >= 0 with ``(s_u a, s_y b)`` in the polar set ``{p : v |p| + p.w <= 1}`` (bisection)."""
+    def inside(b: float) -> bool:
+        return v * math.hypot(a, b) + s_u * a * wu + s_y * b * wn <= 1.0
 
-    wu, wn = float(np.dot(graph.wind, u)), float(np.dot(graph.wind, n))
-    c, lat = [], []
-    for v in graph.airspeed.tolist():
-        g = [float(ground_speed(np.array(s * u[0]), np.array(s * u[1]), v, graph.wind)) for s in (1.0, -1.0)]
-        fast, slow = 1.0 / max(g), 1.0 / min(g)
-        c.append(min(0.5 * (fast + slow), fast + (1.0 - alpha) / (v - abs(wu))))
-        lat.append(alpha * (1.0 / (v + wn) + 1.0 / (v - wn)))
-    return np.array(c), np.array(lat)
+    if not inside(0.0):
+        return -1.0
+    lo, hi = 0.0, 1.0 / max(v - abs(wn), 1e-12)
+    for _ in range(60):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if inside(mid) else (lo, mid)
+    return lo
+
+
+def _wind_rates(v: float, wu: float, wn: float, share: float) -> tuple[float, float, float]:
+    """One UAV's (c, beta, gamma): minutes per metre of row, per metre of reach across, per metre out along.
+
+    Along u the wind blows down ``sign(w.u)``; ``f``, ``s``: minutes per metre of row flown
+    down and up the wind. The dual vectors ``p = (+-a, +-b)`` of :func:`reach`'s argument
+    take ``a_up = share (s - f) / 2`` against the wind, ``a_down = 0``, and the largest
+    lateral ``b`` each way that keeps all four sign patterns in the polar set.
+    """
+    sd = 1.0 if wu >= 0 else -1.0
+    f, s = 1.0 / (v + abs(wu)), 1.0 / (v - abs(wu))
+    a_up = share * 0.5 * (s - f)
+    coef = {sd: 0.0, -sd: a_up}  # along coefficient by the sign of the move along u
+    b = [min(_largest_b(coef[su], su, sy, v, wu, wn) for su in (1.0, -1.0)) for sy in (1.0, -1.0)]
+    if min(b) < 0:
+        return math.inf, 0.0, 0.0
+    return min(0.5 * (f + s), f + a_up), b[0] + b[1], a_up
 
 
 def _greedy_bound(work: np.ndarray, reach_m: np.ndarray, per_uav: np.ndarray, d: np.ndarray,
@@ -189,35 +207,35 @@ def _greedy_bound(work: np.ndarray, reach_m: np.ndarray, per_uav: np.ndarray, d:
     return lo
 
 
-def reach(graph: Graph, prio=None, alphas=(1.0, 0.75, 0.5, 0.25, 0.0)) -> float:
+def reach(graph: Graph, prio=None, shares=(0.0, 0.25, 0.5, 0.75, 1.0)) -> float:
     """Parallel rows: a UAV's reach across the rows and back, plus the rows it flies.
 
-    Let u be the rows' direction, n its normal, y the offset along n. Every arc a
-    takes at least its move along n at the best speed along n (``v + w.n`` one way,
-    ``v - w.n`` the other), and at least its move along u likewise, hence at least any
-    convex mix: ``t_a >= alpha lat_a + (1 - alpha) along_a``. Rows do not move along n,
-    so the transit arcs of a closed route through a row at offset y climb ``|y - y_L|``
-    and come back: ``sum lat_a >= rho = |y - y_L| (1/(v + w.n) + 1/(v - w.n))``. Along u
-    the route is closed too: rows flown down the wind (total x) beyond those flown up it
-    (total L - x) must be made good by transits against the wind, so rows and the
-    ``along`` terms cost at least ``L c``, ``c = min((f + s)/2, f + (1 - alpha)/(v - |w.u|))``
-    per metre (f, s: minutes per metre along u down and up the wind). So UAV k with rows
-    of length L_k and farthest offset y_k flies ``F_k >= c_k (L_k + mu |y_k - y_L|)``,
-    ``mu = min_k alpha rho_k / c_k``: in metres, every UAV alike with a budget
-    ``min(T - d_k, limit) / c_k``. Relax to rows divisible among UAVs: an exchange
-    argument shows that the UAV with the largest budget should take the farthest rows
-    and as much of them as it can, and so on (greedy); T is the least value at which
-    the greedy covers every row (bisection). The best alpha on a grid is kept; without
-    wind alpha = 1 is best. O(R log R + M log R) per bisection step. 0 when the rows are
-    not parallel.
+    Let u be the rows' direction, n its normal, y the offset along n; a UAV's flight in
+    the wind takes the gauge ``t(D)`` of the disc of ground moves one minute allows
+    (radius v around w), so ``t(D) >= p.D`` for every p in its polar set
+    ``P = {p : v |p| + p.w <= 1}``. Choose one p per sign pattern of an arc's move,
+    ``p = (s_u a_{s_u}, s_y b_{s_y})``, all four in P; then every transit arc costs at
+    least ``a_{s_u} |du| + b_{s_y} |dy|``. Rows do not move along n, so the transits of a
+    closed route through a row at offset y climb and come back at least ``Y = |y - y_L|``
+    each way: ``(b_+ + b_-) Y``. Along u the route is closed too: rows flown down the
+    wind (total X_d) beyond those flown up it must be made good by transits against it,
+    and when the launch point lies a0 off the span of every row's ends, the legs out and
+    home move a0 each way along u. Minimising over how the rows are flown gives
+    ``F_k >= c_k L_k + beta_k Y_k + gamma_k a0``, ``c_k = min((f + s)/2, f + a_up)``
+    (:func:`_wind_rates`). In metres of row, every UAV alike: a budget
+    ``min(T - d_k, limit) / c_k`` and a reach ``mu Y + g a0``, ``mu = min_k beta_k / c_k``,
+    ``g = min_k gamma_k / c_k``. Relax to rows divisible among UAVs: an exchange argument
+    shows that the UAV with the largest budget should take the farthest rows and as much
+    of them as it can, and so on (greedy); T is the least value at which the greedy
+    covers every row (bisection). The best ``share`` (how much of the up-wind row time
+    the along coefficient buys back) on a grid is kept. O(R log R + M log R) per
+    bisection step. 0 when the rows are not parallel.
 
-    Without wind the transits are measured in metres, and the legs out and home also
-    move along u by at least ``a0`` each, a0 the launch point's distance along u from the
-    span of every row's ends; by Minkowski's inequality the transits of a route with
-    moves ``(along_a, lat_a)`` are at least ``sqrt((sum lat_a)^2 + (sum along_a)^2)``, so
-    UAV k flies at least ``L_k + sqrt((2 |y_k - y_L|)^2 + (2 a0)^2)`` metres at its own
-    speed; the reach is still a nondecreasing function of the farthest offset alone,
-    which is all the greedy needs.
+    Without wind P is the disc of radius 1/v and the same argument is sharper in metres:
+    by Minkowski's inequality the transits of a route with moves ``(along_a, lat_a)`` are
+    at least ``sqrt((sum lat_a)^2 + (sum along_a)^2)``, so UAV k flies at least
+    ``L_k + sqrt((2 Y_k)^2 + (2 a0)^2)`` metres at its own speed; the reach is still a
+    nondecreasing function of the farthest offset alone, which is all the greedy needs.
     """
     frame = _parallel_frame(graph)
     if frame is None:
@@ -225,16 +243,20 @@ def reach(graph: Graph, prio=None, alphas=(1.0, 0.75, 0.5, 0.25, 0.0)) -> float:
     u, n, y, length = frame
     across = np.abs(y - float(graph.points[0] @ n))
     d = np.array([graph.delay(k + 1) for k in range(graph.uavs)])
-    if not graph.has_wind:  # metres at each UAV's own speed; the legs out and home also move along u
-        along = graph.points[1:] @ u - float(graph.points[0] @ u)
-        a0 = max(0.0, float(along.min()), float(-along.max()))
+    along = graph.points[1:] @ u - float(graph.points[0] @ u)
+    a0 = max(0.0, float(along.min()), float(-along.max()))
+    if not graph.has_wind:  # metres at each UAV's own speed
         return _greedy_bound(length, np.hypot(2 * across, 2 * a0), 1.0 / graph.airspeed, d,
                              graph.max_flight_time_min)
+    wu, wn = float(np.dot(graph.wind, u)), float(np.dot(graph.wind, n))
     best = 0.0
-    for alpha in alphas:
-        c, lat = _rates(graph, u, n, alpha)
-        mu = float((lat / c).min())
-        best = max(best, _greedy_bound(length, mu * across, c, d, graph.max_flight_time_min))
+    for share in shares:
+        rates = np.array([_wind_rates(v, wu, wn, share) for v in graph.airspeed.tolist()])
+        c, beta, gamma = rates[:, 0], rates[:, 1], rates[:, 2]
+        if not np.isfinite(c).all():
+            continue
+        mu, g = float((beta / c).min()), float((gamma / c).min())
+        best = max(best, _greedy_bound(length, mu * across + g * a0, c, d, graph.max_flight_time_min))
     return best
 
 

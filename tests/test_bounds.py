@@ -104,6 +104,35 @@ def test_reach_is_tight_on_a_long_area():
     assert reach(g) >= 0.95 * plan.makespan_min
 
 
+@pytest.mark.parametrize("seed", range(0, 60, 6))
+def test_reach_in_wind_below_the_optimum(seed):
+    """Parallel rows in winds up to half the airspeed, from any side, mixed speeds: reach <= exact."""
+    for s in range(seed, seed + 6):
+        rng = np.random.default_rng(1000 + s)
+        n, uavs = int(rng.integers(2, 8)), int(rng.integers(1, 4))
+        g = graph_of(rows_instance(parallel_rows(rng, n), uavs=uavs, operators=int(rng.integers(1, 3)),
+                                   launch=tuple(rng.uniform(-1500, 3000, 2)), setup=float(rng.choice([0.0, 2.0]))))
+        v = g.airspeed * rng.uniform(0.7, 1.4, uavs)
+        ang, w = rng.uniform(0, 2 * np.pi), rng.uniform(0.05, 0.5) * float(v.min())
+        g = Graph(g.points, v, g.setup_time_min, g.operators, None, (w * np.cos(ang), w * np.sin(ang)))
+        assert reach(g) <= solve_exact(g).makespan_min * (1 + 1e-9), f"instance {s}"
+
+
+def test_reach_in_wind_is_tight_on_a_long_area():
+    """With a 3 m/s wind across 200 parallel rows the reach bound is within 6 % of a fast plan."""
+    from cppmodel.methods.fast import FastParams, solve_fast
+
+    rng = np.random.default_rng(3)
+    rows = [((float(rng.uniform(0, 300)), 75.0 + 150 * i), (float(rng.uniform(2000, 2600)), 75.0 + 150 * i))
+            for i in range(200)]
+    g = graph_of(rows_instance(rows, uavs=10, operators=2, launch=(-300.0, -300.0)))
+    w = 3.0 * 60.0 / np.sqrt(2.0)  # m/min, from the south-west
+    g = Graph(g.points, g.airspeed, g.setup_time_min, g.operators, None, (w, w))
+    plan = solve_fast(g, params=FastParams(iterations=20))
+    assert reach(g) <= plan.makespan_min
+    assert reach(g) >= 0.94 * plan.makespan_min
+
+
 def test_pipeline_reports_the_bound_beyond_the_dp():
     """Above the DP's size the pipeline attaches lower_bound's value, its name and the gap."""
     from cppmodel.config import Config
