@@ -180,7 +180,9 @@ class Table:
         self.only(fs)
         kw = {}
         for name, f in fs.items():
-            if name in self.data:
+            if name in self.data and "choices" in f.metadata:
+                kw[name] = self._chosen(name, self.data[name], f.metadata["choices"])
+            elif name in self.data:
                 kw[name] = self._typed(name, self.data[name], f.default)
         try:
             return cls(**kw)
@@ -190,6 +192,13 @@ class Table:
             name, what = exc.args
             value = kw.get(name, fs[name].default)
             raise self.fail(name, f"{what}, got {value!r}") from None
+
+    def _chosen(self, name: str, v: Any, choices: tuple) -> Any:
+        """``v`` if it is one of ``choices`` (true is not 1: types must match too)."""
+        if any(type(v) is type(c) and v == c for c in choices):
+            return v
+        allowed = [str(c).lower() if isinstance(c, bool) else repr(c).replace("'", '"') for c in choices]
+        raise self.fail(name, f"must be {', '.join(allowed[:-1])} or {allowed[-1]}, got {v!r}")
 
     def _typed(self, name: str, v: Any, default: Any) -> Any:
         if default is MISSING or default is None:

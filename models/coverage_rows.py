@@ -30,7 +30,9 @@ plan meets; cppmodel lowers it to a warm start's makespan only when that plan sa
 all of the instance's constraints. ``sym_batch`` removes symmetric copies and is valid
 only while UAVs k-1 and k of one launch batch (same delay, same times) are
 interchangeable: IF YOUR EDIT TELLS THEM APART (e.g. forbids a row to one of them),
-DEACTIVATE IT (``instance.sym_batch.deactivate()``) or delete it here.
+DEACTIVATE IT (``instance.sym_batch.deactivate()``) or delete it here. cppmodel does so
+itself for a model file of your own (``--model my_rows.py``; the plan's message says so)
+unless ``[milp] symmetry = true``; the shipped file keeps it.
 
 Run it as it stands:  pyomo solve models/coverage_rows.py DATA.dat --solver=highs
 (``cppmodel dat INSTANCE --model rows`` writes DATA.dat).

@@ -22,9 +22,13 @@ KINDS = ("exact", "heuristic", "milp")
 TARGETS = ("ignore", "need", "use")
 
 
-def param(default: Any, doc: str) -> Any:
-    """A parameter field with its one-line doc (shown by ``cppmodel methods``)."""
-    return field(default=default, metadata={"doc": doc})
+def param(default: Any, doc: str, choices: tuple | None = None) -> Any:
+    """A parameter field with its one-line doc (shown by ``cppmodel methods``).
+
+    ``choices``, when given, are the only values the config key takes (e.g. ``(True,
+    False, "auto")``), whatever the default's type.
+    """
+    return field(default=default, metadata={"doc": doc, **({"choices": choices} if choices else {})})
 
 
 @dataclass(frozen=True)

@@ -10,6 +10,12 @@ This is the path a researcher's edited constraints take: the abstract model is l
 from its file (the installed ``cppmodel.models.coverage``, or any file given with
 ``--model``), instantiated with the graph's data dict, solved, and its X read back into
 routes, which the independent checker then verifies like every other plan.
+
+``warm_start`` (true, false or "auto", the default) and ``symmetry`` (the same) are
+switches of ``[milp]`` and ``[milp-priority]``: by default a row model above
+:data:`AUTO_WARM_ROWS` rows starts from ``fast``'s plan, and its ``sym_batch`` (valid only
+while the UAVs of one launch batch are interchangeable) is kept in the shipped models and
+deactivated in a model file of your own; the plan's message and stats say what was done.
 """
 
 from __future__ import annotations
@@ -25,9 +31,14 @@ from cppmodel.budget import Budget
 from cppmodel.config import SolverConfig
 from cppmodel.errors import InputError
 from cppmodel.graph import Graph
+from cppmodel.methods.arcmodel import NotWholeRows, routes_from_x, warm_start  # noqa: F401 - re-exported
 from cppmodel.methods.base import Method, Problem, param
 from cppmodel.plans.plan import Plan, make_plan, no_plan
 from cppmodel.solvers import check_solver, solve
+
+
+SWITCH = (True, False, "auto")
+AUTO_WARM_ROWS = 10  # warm_start = "auto": a row model above this many rows starts from fast's plan
 
 
 @dataclass(frozen=True)
@@ -35,8 +46,13 @@ class MilpParams:
     """The ``[milp]`` table (``--model`` overrides ``model``)."""
 
     model: str = param("coverage", "the model: a name in models/ (coverage, coverage_rows) or a .py file")
-    warm_start: bool = param(False, "start the solver from the exact plan (serpentine's beyond the DP's size)")
+    warm_start: bool | str = param("auto", "true: start the solver from the exact plan (serpentine's beyond the "
+                                   "DP's size); auto: from fast's plan for a row model above 10 rows; false: never",
+                                   SWITCH)
     cutoff: bool = param(True, "with warm_start, a row model's T_upper becomes the start's makespan")
+    symmetry: bool | str = param("auto", "a row model's sym_batch: auto keeps it in the shipped models and "
+                                 "deactivates it in a model file of your own; true keeps it, false deactivates it",
+                                 SWITCH)
 
 
 @dataclass(frozen=True)
@@ -44,8 +60,11 @@ class MilpPriorityParams:
     """The ``[milp-priority]`` table: the targets-first row model by default."""
 
     model: str = param("priority_rows", "the model: a name in models/ (priority_rows) or a .py file")
-    warm_start: bool = param(False, "start the solver from the priority-exact plan where the DP fits")
+    warm_start: bool | str = param("auto", "true: start the solver from the priority-exact plan where the DP fits; "
+                                   "auto: from fast's plan above 10 rows; false: never", SWITCH)
     cutoff: bool = param(True, "with warm_start, T_upper becomes the start's makespan")
+    symmetry: bool | str = param("auto", "sym_batch: auto keeps it in the shipped model and deactivates it in a "
+                                 "model file of your own; true keeps it, false deactivates it", SWITCH)
 
 
 def load_model(name_or_path: str = "coverage"):
@@ -71,64 +90,6 @@ def load_model(name_or_path: str = "coverage"):
     return mod.model
 
 
-class NotWholeRows(ValueError):
-    """The model's X does not describe routes of whole rows from node 1 (an edited model)."""
-
-
-def routes_from_x(inst, graph: Graph) -> list[list[tuple[int, bool]]]:
-    """Follow X[i, j, k] from node 1 for every UAV; row-end pairs become oriented rows."""
-    import pyomo.environ as pyo
-
-    n, seqs = graph.n_nodes, []
-    for k in range(1, graph.uavs + 1):
-        succ = {}
-        for i in range(1, n + 1):
-            for j in range(1, n + 1):
-                if i != j and (pyo.value(inst.X[i, j, k], exception=False) or 0) > 0.5:
-                    succ.setdefault(i, []).append(j)
-        path, node = [], 1
-        while succ.get(node):
-            node = succ[node].pop(0)
-            if node == 1:
-                break
-            path.append(node)
-            if len(path) > n:
-                break
-        seq = []
-        for a, b in zip(path[0::2], path[1::2]):
-            # paper nodes: row r has ends 2r+2 (start) and 2r+3 (end)
-            if a == b or (a - 2) // 2 != (b - 2) // 2:
-                raise NotWholeRows(f"UAV {k} flies node {a} -> node {b}, which is no row")
-            seq.append(((a - 2) // 2, a > b))
-        if len(path) % 2:
-            raise NotWholeRows(f"UAV {k}'s route ends half-way along a row (node {path[-1]})")
-        seqs.append(seq)
-    return seqs
-
-
-def warm_start(inst, graph: Graph, seqs) -> None:
-    """Set X, u, m, T_k and T to the values of a known plan (a MIP start)."""
-    for v in inst.X.values():
-        v.set_value(0)
-    order, times = 1, []
-    for k, seq in enumerate(seqs, start=1):
-        node = 1
-        for r, rev in seq:
-            a, b = (2 * r + 3, 2 * r + 2) if rev else (2 * r + 2, 2 * r + 3)
-            inst.X[node, a, k].set_value(1)
-            inst.X[a, b, k].set_value(1)
-            inst.u[a].set_value(order)
-            inst.u[b].set_value(order + 1)
-            order += 2
-            node = b
-        if seq:
-            inst.X[node, 1, k].set_value(1)
-        times.append(graph.flight(k - 1, seq) + (graph.delay(k) if seq else 0.0))
-        inst.T_k[k].set_value(times[-1])
-    inst.m.set_value(sum(1 for s in seqs if s))
-    inst.T.set_value(max(times, default=0.0))
-
-
 def family(am) -> str:
     """Which data a model file takes: ``rows`` (``models/coverage_rows.py`` and edits of it),
     ``priority_rows`` (``models/priority_rows.py``, targets first) or ``arcs`` (eqs 3-9 as printed)."""
@@ -137,7 +98,7 @@ def family(am) -> str:
     return "arcs"
 
 
-def model_data(am, graph: Graph, prio=None) -> dict:
+def model_data(am, graph: Graph, prio=None, *, instance: str = "", model: str = "") -> dict:
     """The data dict of a model file's family for ``graph`` (and the target rows)."""
     from cppmodel.methods import rowmodel
 
@@ -153,46 +114,113 @@ def model_data(am, graph: Graph, prio=None) -> dict:
         return rowmodel.priority_data(graph, prio)
     except InputError:
         raise
-    except ValueError as exc:  # e.g. the row models need times that are the same both ways
+    except rowmodel.AsymmetricTimes:
+        way_out = "--method priority-exact" if fam == "priority_rows" else \
+            "--model coverage (eqs 3-9 as printed, which take any times) or --method exact"
+        raise InputError(f"{instance or 'this instance'}: the row model{f' {model!r}' if model else ''} needs flight "
+                         f"times that are the same both ways, and a wind (or per-arc speeds) makes this instance's "
+                         f"depend on the direction; use {way_out}.") from None
+    except ValueError as exc:
         raise InputError(str(exc)) from None
 
 
+def shipped(model: str) -> bool:
+    """Whether ``model`` is one of the models shipped in ``models/`` (by name, or that very file)."""
+    p = Path(model)
+    if p.suffix != ".py":
+        return True
+    import cppmodel.models
+
+    return p.resolve().parent == Path(cppmodel.models.__file__).resolve().parent
+
+
+def symmetry_note(inst, model: str, symmetry, section: str = "milp") -> str:
+    """Deactivate a row model's ``sym_batch`` where it may not hold; the sentence saying so ("" if kept).
+
+    ``sym_batch`` is valid only while the UAVs of one launch batch are interchangeable,
+    which an edit can break (a row forbidden to one of them): ``symmetry = "auto"`` keeps
+    it in the shipped models only; ``true`` keeps it, ``false`` deactivates it.
+    """
+    block = getattr(inst, "sym_batch", None)
+    if block is None or not block.active or symmetry is True or (symmetry == "auto" and shipped(model)):
+        return ""
+    block.deactivate()
+    why = f"[{section}] symmetry = false" if symmetry is False else f"{model} is a model file of your own"
+    return (f"sym_batch deactivated: {why}, and sym_batch holds only while the UAVs of one launch batch are "
+            f"interchangeable (set [{section}] symmetry = true if your edit keeps them so)")
+
+
+def _instance(am, data: dict, model: str):
+    try:
+        return am.create_instance(data)
+    except Exception as exc:  # noqa: BLE001 - an edited model that does not fit the data
+        raise InputError(f"model '{model}' does not accept cppmodel's data ({type(exc).__name__}: {exc}).") from None
+
+
+def _set_start(inst, graph: Graph, fam: str, solver: SolverConfig, start, cutoff: bool):
+    """Apply the warm start: (solver with the time left, whether a start was set, its source, notes)."""
+    from cppmodel.methods import rowmodel
+
+    source = "given"
+    if callable(start):
+        t0 = time.perf_counter()
+        start, source = start(fam, solver.time_limit_s)
+        solver = replace(solver, time_limit_s=max(0.1, solver.time_limit_s - (time.perf_counter() - t0)))
+    if start is None:
+        return solver, False, "none", []
+    if fam == "arcs":
+        warm_start(inst, graph, start)
+        return solver, True, source, [f"warm start from {source}'s plan"]
+    ok = rowmodel.warm_start(inst, graph, start, cutoff=cutoff)
+    note = f"warm start from {source}'s plan" + ("" if ok else ", which breaks the model's constraints: not used")
+    return solver, ok, source, [note]
+
+
 def solve_milp(graph: Graph, solver: SolverConfig, *, instance: str = "", model: str = "coverage",
-               start: list | None = None, prio=None, cutoff: bool = True, method: str = "milp") -> Plan:
-    """Solve a model file; the plan carries the solver's bound and gap."""
+               start=None, prio=None, cutoff: bool = True, method: str = "milp", symmetry="auto",
+               say=None) -> Plan:
+    """Solve a model file; the plan carries the solver's bound and gap.
+
+    ``start`` is a plan's sequences to start from, or ``start(family, seconds)`` that
+    returns ``(sequences or None, source)`` once the data are accepted (its time is taken
+    from the solver's). ``symmetry``: see :func:`symmetry_note`. What was done to the
+    model is in ``stats``, the plan's message and ``say`` (progress lines).
+    """
     from cppmodel.methods import rowmodel
 
     check_solver(solver)
     am = load_model(model)
-    rows = family(am) != "arcs"
+    fam = family(am)
     t0 = time.perf_counter()
-    data = model_data(am, graph, prio)
-    try:
-        inst = am.create_instance(data)
-    except Exception as exc:  # noqa: BLE001 - an edited model that does not fit the data
-        raise InputError(f"model '{model}' does not accept cppmodel's data ({type(exc).__name__}: {exc}).") from None
+    inst = _instance(am, model_data(am, graph, prio, instance=instance, model=model), model)
     build = time.perf_counter() - t0
-    if start is not None:
-        (rowmodel.warm_start(inst, graph, start, cutoff=cutoff) if rows else warm_start(inst, graph, start))
-    res = solve(inst, solver, warm_start=start is not None)
-    stats = {"build_seconds": build, "nodes": res.nodes, "solver_message": res.message, "model": model}
+    sym = symmetry_note(inst, model, symmetry, method)
+    solver, started, source, notes = _set_start(inst, graph, fam, solver, start, cutoff)
+    notes = [sym] * bool(sym) + notes
+    for note in notes:
+        (say or (lambda line: None))(f"{method}: {note}")
+    res = solve(inst, solver, warm_start=started)
+    stats = {"build_seconds": build, "nodes": res.nodes, "solver_message": res.message, "model": model,
+             "warm_start": source, "warm_start_used": started}
+    if hasattr(inst, "sym_batch"):
+        stats["sym_batch"] = "deactivated" if sym else "active"
     common = dict(instance=instance, method=method, bound_min=res.bound, solve_seconds=res.seconds,
                   solver=solver.name, stats=stats)
+    message = "; ".join([res.message] + notes)
     if res.status in ("infeasible", "no_solution"):
-        msg = res.message
         if res.status == "infeasible" and graph.max_flight_time_min is not None:
-            msg = (f"the model is infeasible: no split of the rows keeps every UAV within "
-                   f"max_flight_time_min = {graph.max_flight_time_min:g} min")
-        return no_plan(status=res.status, message=msg, **common)
+            message = "; ".join([f"the model is infeasible: no split of the rows keeps every UAV within "
+                                 f"max_flight_time_min = {graph.max_flight_time_min:g} min"] + notes)
+        return no_plan(status=res.status, message=message, **common)
     try:
-        seqs = rowmodel.routes(inst, graph) if rows else routes_from_x(inst, graph)
+        seqs = rowmodel.routes(inst, graph) if fam != "arcs" else routes_from_x(inst, graph)
     except ValueError as exc:  # NotWholeRows, or the row models' own sentence
         return no_plan(status="no_solution", message=f"the model's solution is not a set of whole-row routes "
                        f"from the launch point: {exc} (the model keeps rows whole; check your edits)", **common)
-    return make_plan(graph, seqs, status=res.status, message=res.message, **common)
+    return make_plan(graph, seqs, status=res.status, message=message, **common)
 
 
-def _start(problem: Problem) -> list | None:
+def _start(problem: Problem) -> tuple[list | None, str]:
     """A warm start: the exact plan where the DP fits, else the serpentine split."""
     from cppmodel.methods.exact import ExactParams, solve_exact, too_big
     from cppmodel.methods.serpentine import solve_serpentine
@@ -202,15 +230,34 @@ def _start(problem: Problem) -> list | None:
         warm = solve_exact(problem.graph, prio=problem.prio, params=ex)
     else:
         warm = solve_serpentine(problem.graph)
-    return warm.sequences() if warm.has_routes else None
+    return (warm.sequences() if warm.has_routes else None), warm.method
+
+
+def _fast_start(problem: Problem, seed: int, seconds: float) -> tuple[list | None, str]:
+    """``fast``'s plan (its ``[fast]`` settings), within a quarter of the solver's time."""
+    from cppmodel.methods.fast import FastParams, solve_fast
+
+    fp = problem.params_of("fast") if problem.params_of is not None else FastParams()
+    clock = Budget(min(fp.time_limit_s, max(0.1, seconds / 4))).start()
+    warm = solve_fast(problem.graph, instance=problem.name, prio=problem.prio, params=fp, seed=seed, clock=clock)
+    return (warm.sequences() if warm.has_routes else None), "fast"
+
+
+def _start_of(problem: Problem, params: MilpParams, seed: int):
+    """What ``warm_start`` asks for: a start made once the model is known, or None."""
+    if params.warm_start is True:
+        return lambda fam, seconds: _start(problem)
+    if params.warm_start == "auto" and problem.graph.n_rows > AUTO_WARM_ROWS:
+        return lambda fam, seconds: _fast_start(problem, seed, seconds) if fam != "arcs" else (None, "none")
+    return None
 
 
 def _solve(problem: Problem, params: MilpParams, budget: Budget, seed: int) -> Plan:
     solver = replace(problem.solver, time_limit_s=budget.wall_s or problem.solver.time_limit_s)
-    start = _start(problem) if params.warm_start else None
     name = "milp-priority" if problem.prio is not None else "milp"
-    return solve_milp(problem.graph, solver, instance=problem.name, model=params.model, start=start,
-                      prio=problem.prio, cutoff=params.cutoff, method=name)
+    return solve_milp(problem.graph, solver, instance=problem.name, model=params.model,
+                      start=_start_of(problem, params, seed), prio=problem.prio, cutoff=params.cutoff,
+                      method=name, symmetry=params.symmetry, say=problem.say)
 
 
 METHOD = Method("milp", "milp", "a Pyomo model file (models/coverage.py as printed, models/coverage_rows.py, "

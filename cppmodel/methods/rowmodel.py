@@ -21,11 +21,15 @@ Sequence_ = list[tuple[int, bool]]
 TOL = 1e-6
 
 
+class AsymmetricTimes(ValueError):
+    """The graph's times depend on the direction (a wind): the row models cannot take them."""
+
+
 def _check_symmetric(graph: Graph) -> np.ndarray:
     """The (M, N, N) times, after checking that each is the same both ways."""
     t = np.asarray(graph.times, dtype=float)
     if not np.allclose(t, np.transpose(t, (0, 2, 1)), rtol=1e-9, atol=1e-9):
-        raise ValueError("the row model needs flight times that are the same in both directions, and these "
+        raise AsymmetricTimes("the row model needs flight times that are the same in both directions, and these "
                          "are not (a wind, or per-arc speeds, make them direction-dependent); use the model as "
                          "printed (models/coverage.py) or the exact method for this instance.")
     return t

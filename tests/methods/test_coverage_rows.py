@@ -207,3 +207,61 @@ def test_pyomo_solve_on_a_written_dat(tmp_path, model):
     best = solve_exact(g, prio=None if model == "coverage_rows" else prio).makespan_min
     assert results["Problem"][0]["Upper bound"] == pytest.approx(best, abs=1e-6)
     assert results["Problem"][0]["Lower bound"] == pytest.approx(best, abs=1e-6)
+
+
+FORBID_EDIT = "\nmodel.no_row_0_for_uav_1 = pyo.Constraint(rule=lambda m: m.z[0, 1] == 0, doc='an edit')\n"
+
+
+def edited_rows_model(tmp_path, edit=FORBID_EDIT):
+    """A researcher's copy of models/coverage_rows.py with ``edit`` appended."""
+    path = tmp_path / "my_rows.py"
+    path.write_text(ROWS_MODEL.read_text() + edit)
+    return path
+
+
+def test_a_model_file_of_your_own_runs_without_sym_batch(tmp_path):
+    """Row 0 forbidden to UAV 1 of a twin batch: with sym_batch the edit is infeasible; cppmodel deactivates
+    it for a model file of your own, says so, and proves brute force's optimum."""
+    from cppmodel.methods.milp import solve_milp
+
+    g, rows = tiny_graph(12, 4, 2, 2)
+    path = edited_rows_model(tmp_path)
+    kept = solve_milp(g, SOLVER, model=str(path), symmetry=True)
+    assert kept.status == "infeasible" and kept.stats["sym_batch"] == "active"
+    lines = []
+    plan = solve_milp(g, SOLVER, model=str(path), say=lines.append)
+    assert plan.status == "optimal" and plan.stats["sym_batch"] == "deactivated"
+    assert "sym_batch deactivated" in plan.message and any("sym_batch deactivated" in s for s in lines)
+    assert plan.makespan_min == pytest.approx(brute_force_without(rows, 2, 2, [(0, 1)]), abs=1e-6)
+
+
+@pytest.mark.parametrize("model, symmetry, state", [("coverage_rows", "auto", "active"),
+                                                    (str(ROWS_MODEL), "auto", "active"),
+                                                    ("coverage_rows", False, "deactivated"),
+                                                    ("copy", True, "active"), ("copy", "auto", "deactivated")])
+def test_shipped_models_keep_sym_batch(tmp_path, model, symmetry, state):
+    """The shipped model, by name or by its file, keeps sym_batch; a copy loses it unless symmetry = true."""
+    from cppmodel.methods.milp import solve_milp
+
+    g, _ = tiny_graph(13, 3, 2, 2)
+    model = str(edited_rows_model(tmp_path, "")) if model == "copy" else model
+    plan = solve_milp(g, SOLVER, model=model, symmetry=symmetry)
+    assert plan.status == "optimal" and plan.stats["sym_batch"] == state
+    assert ("sym_batch deactivated" in plan.message) == (state == "deactivated")
+
+
+def test_wind_is_refused_with_one_sentence_naming_the_instance():
+    """The row models with direction-dependent times: InputError naming the instance and --model coverage."""
+    from cppmodel.errors import InputError
+    from cppmodel.graph import build_graph
+    from cppmodel.methods.milp import solve_milp
+    from cppmodel.plans.targets import PriorityRows
+
+    g = build_graph((0.0, 0.0), [((100.0, 0.0), (900.0, 0.0)), ((100.0, 150.0), (900.0, 150.0))],
+                    speeds_m_per_s=[12.5, 12.5], setup_time_min=2.0, operators=1, wind_m_per_s=(4.0, 0.0))
+    with pytest.raises(InputError, match=r"^windy isle: .*same both ways.*use --model coverage") as exc:
+        solve_milp(g, SOLVER, instance="windy isle", model="coverage_rows")
+    assert str(exc.value).count(". ") == 0 and str(exc.value).endswith(".")
+    with pytest.raises(InputError, match="windy isle: .*use --method priority-exact"):
+        solve_milp(g, SOLVER, instance="windy isle", model="priority_rows", prio=PriorityRows((1,), (False,), (1,), 3))
+    assert solve_milp(g, SOLVER, instance="windy isle", model="coverage").status == "optimal"

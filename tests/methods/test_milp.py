@@ -208,3 +208,90 @@ def test_warm_start_gives_the_exact_incumbent_at_once():
     assert plan.status == "feasible" and plan.gap is not None and plan.gap > 0
     assert plan.bound_min < plan.makespan_min
     assert plan.makespan_min == pytest.approx(solve_exact(graph_of(inst)).makespan_min, abs=1e-6)
+
+
+def spy_on_solve(monkeypatch):
+    """Record the keyword arguments of every solve() that solve_milp makes (the solve still runs)."""
+    import cppmodel.methods.milp as milp
+
+    calls, real = [], milp.solve
+
+    def spy(inst, cfg, **kw):
+        calls.append({**kw, "time_limit_s": cfg.time_limit_s})
+        return real(inst, cfg, **kw)
+
+    monkeypatch.setattr(milp, "solve", spy)
+    return calls
+
+
+def test_the_solver_is_told_whether_the_start_is_feasible(monkeypatch, tmp_path):
+    """warm_start=... is what rowmodel.warm_start returned: a start an edited model forbids is not passed on."""
+    from conftest import ROOT
+
+    calls = spy_on_solve(monkeypatch)
+    g = graph_of(rows_instance(random_rows(np.random.default_rng(8), 4), uavs=2, operators=1))
+    start = [[(0, False), (1, False)], [(2, False), (3, False)]]  # UAV 1 flies row 0
+    plan = solve_milp(g, CFG, model="coverage_rows", start=start)
+    assert calls[-1]["warm_start"] is True and plan.stats["warm_start_used"] is True
+    edited = tmp_path / "no_row0_uav1.py"
+    edited.write_text((ROOT / "models" / "coverage_rows.py").read_text()
+                      + "\nmodel.no_row_0_for_uav_1 = pyo.Constraint(rule=lambda m: m.z[0, 1] == 0)\n")
+    plan = solve_milp(g, CFG, model=str(edited), start=start)
+    assert calls[-1]["warm_start"] is False and plan.stats["warm_start_used"] is False
+    assert plan.status == "optimal" and 0 not in plan.uavs[0].rows
+    assert "breaks the model's constraints" in plan.message
+
+
+ROWS11 = rows_instance(random_rows(np.random.default_rng(3), 11), uavs=3, operators=2)
+QUICK = {"fast": {"iterations": 20}}
+
+
+@pytest.mark.parametrize("n_rows, milp, source", [
+    (11, {"model": "coverage_rows"}, "fast"),                          # auto, above 10 rows
+    (10, {"model": "coverage_rows"}, "none"),                          # auto, 10 rows
+    (11, {"model": "coverage_rows", "warm_start": False}, "none"),     # set explicitly: no start
+    (11, {"model": "coverage_rows", "warm_start": True}, "exact"),     # set explicitly: the DP's plan
+    (11, {"model": "coverage"}, "none")])                              # auto: row models only
+def test_warm_start_is_auto_from_fast_above_ten_rows(monkeypatch, n_rows, milp, source):
+    """The default warm_start = "auto": fast's plan for a row model above 10 rows, unless set explicitly."""
+    import cppmodel.methods.milp as milp_module
+    from cppmodel.pipeline import run
+    from cppmodel.solvers import SolveResult
+
+    calls = []
+    monkeypatch.setattr(milp_module, "solve", lambda inst, cfg, **kw: calls.append(kw) or SolveResult(
+        "no_solution", None, None, None, 0.0, None, "not solved in this test"))
+    inst = ROWS11 if n_rows == 11 else rows_instance(random_rows(np.random.default_rng(3), 10), uavs=3, operators=2)
+    plan = run(inst, "milp", Config(sections={"milp": milp, **QUICK})).plan
+    assert plan.stats["warm_start"] == source
+    assert calls[0]["warm_start"] is (source != "none")
+
+
+def test_auto_warm_start_gives_an_incumbent_within_the_budget():
+    """11 rows, 1.5 s: the row model starts from fast's plan, so it returns a plan at least as good, in time."""
+    from cppmodel.methods.fast import FastParams, solve_fast
+    from cppmodel.pipeline import run
+
+    cfg = Config(solver=SolverConfig(time_limit_s=1.5), sections={"milp": {"model": "coverage_rows"}, **QUICK})
+    plan = run(ROWS11, "milp", cfg).plan
+    fast = solve_fast(graph_of(ROWS11), params=FastParams(iterations=20))
+    assert plan.status in ("optimal", "feasible") and plan.stats["warm_start_used"] is True
+    assert plan.makespan_min <= fast.makespan_min + 1e-6
+    assert plan.solve_seconds < 3.0
+
+
+@pytest.mark.parametrize("text, ok", [("true", True), ("false", True), ('"auto"', True), ('"yes"', False),
+                                      ("1", False)])
+def test_warm_start_and_symmetry_keys_take_true_false_or_auto(tmp_path, text, ok):
+    """[milp] warm_start / symmetry: true, false (the contract) or "auto"; anything else names the key."""
+    from cppmodel.methods import registry
+
+    for key in ("warm_start", "symmetry"):
+        p = tmp_path / "c.toml"
+        p.write_text(f"[milp]\n{key} = {text}\n")
+        if ok:
+            params = registry.params_for(registry.get("milp"), registry.load_config(p))
+            assert getattr(params, key) == {"true": True, "false": False}.get(text, "auto")
+        else:
+            with pytest.raises(InputError, match=rf"'milp\.{key}' must be true, false or \"auto\""):
+                registry.load_config(p)
