@@ -245,9 +245,10 @@ def reach(graph: Graph, prio=None, shares=(0.0, 0.25, 0.5, 0.75, 1.0)) -> float:
     d = np.array([graph.delay(k + 1) for k in range(graph.uavs)])
     along = graph.points[1:] @ u - float(graph.points[0] @ u)
     a0 = max(0.0, float(along.min()), float(-along.max()))
+    oab = _row_out_and_back(graph)  # (M, R) minutes
     if not graph.has_wind:  # metres at each UAV's own speed
-        return _greedy_bound(length, np.hypot(2 * across, 2 * a0), 1.0 / graph.airspeed, d,
-                             graph.max_flight_time_min)
+        c = 1.0 / graph.airspeed
+        return _mixed(length, np.hypot(2 * across, 2 * a0), (oab / c[:, None]).min(axis=0), c, d, graph)
     wu, wn = float(np.dot(graph.wind, u)), float(np.dot(graph.wind, n))
     best = 0.0
     for share in shares:
@@ -256,8 +257,34 @@ def reach(graph: Graph, prio=None, shares=(0.0, 0.25, 0.5, 0.75, 1.0)) -> float:
         if not np.isfinite(c).all():
             continue
         mu, g = float((beta / c).min()), float((gamma / c).min())
-        best = max(best, _greedy_bound(length, mu * across + g * a0, c, d, graph.max_flight_time_min))
+        best = max(best, _mixed(length, mu * across + g * a0, (oab / c[:, None]).min(axis=0), c, d, graph))
     return best
+
+
+def _row_out_and_back(graph: Graph) -> np.ndarray:
+    """Per UAV and row: the least closed flight from the launch point through the row's two ends."""
+    R = graph.n_rows
+    s, e, z = 2 * np.arange(R) + 1, 2 * np.arange(R) + 2, np.zeros(R, dtype=int)
+    out = np.empty((graph.uavs, R))
+    for k in range(graph.uavs):
+        t = lambda i, j: graph.arc_time(k, i, j)  # noqa: E731
+        out[k] = np.minimum(t(z, s) + t(s, e) + t(e, z), t(z, e) + t(e, s) + t(s, z))
+    return out
+
+
+def _mixed(length: np.ndarray, reach_m: np.ndarray, oab_m: np.ndarray, c: np.ndarray, d: np.ndarray,
+           graph: Graph, lams=(1.0, 0.9, 0.8, 0.7, 0.6, 0.5, 0.4, 0.3, 0.2, 0.1)) -> float:
+    """The greedy bound on a convex mix of the two facts every UAV k obeys.
+
+    ``F_k >= c_k (L_k + max_r reach_r)`` (:func:`reach`) and ``F_k >= c_k max_r oab_r``, the
+    closed flight through any one of its rows in metres of row (:func:`out_and_back`);
+    so for any lam in [0, 1] ``F_k >= c_k (lam L_k + max_r (lam reach_r + (1 - lam) oab_r))``:
+    rows of work ``lam length`` and reach ``lam reach + (1 - lam) oab`` for the greedy. The
+    mix matters where the rows' ends lie far along the rows' direction from the launch
+    point (combs, bays), which the reach across does not see.
+    """
+    return max(_greedy_bound(lam * length, lam * reach_m + (1.0 - lam) * oab_m, c, d, graph.max_flight_time_min)
+               for lam in lams)
 
 
 def lower_bound(graph: Graph, prio=None) -> tuple[float, str]:

@@ -133,6 +133,18 @@ def test_reach_in_wind_is_tight_on_a_long_area():
     assert reach(g) >= 0.94 * plan.makespan_min
 
 
+def test_reach_sees_rows_far_along_the_rows():
+    """A comb 4.4 km wide and 0.75 km tall: the far teeth cost their out-and-back, which reach mixes in."""
+    teeth = [(0, 633), (1140, 1808), (2279, 2811), (3419, 4085)]
+    rows = [((0.0, 75.0), (4366.0, 75.0))]
+    for y, n in ((225.0, 4), (375.0, 4), (525.0, 3), (675.0, 2)):
+        rows += [((float(a), y), (float(b), y)) for a, b in (teeth[:n - 1] + [teeth[3]] if n < 4 else teeth)]
+    g = graph_of(rows_instance(rows, uavs=3, operators=2, launch=(-300.0, -300.0)))
+    best = solve_exact(g).makespan_min
+    assert reach(g) <= best * (1 + 1e-9)
+    assert reach(g) >= 0.85 * best  # 0.65 from the reach across alone
+
+
 def test_pipeline_reports_the_bound_beyond_the_dp():
     """Above the DP's size the pipeline attaches lower_bound's value, its name and the gap."""
     from cppmodel.config import Config
