@@ -165,7 +165,8 @@ def _wind_rates(v: float, wu: float, wn: float, share: float) -> tuple[float, fl
     lateral ``b`` each way that keeps all four sign patterns in the polar set.
     """
     sd = 1.0 if wu >= 0 else -1.0
-    f, s = 1.0 / (v + abs(wu)), 1.0 / (v - abs(wu))
+    cross = math.sqrt(v * v - wn * wn)  # a row's ground speed is |w.u| + cross down the wind
+    f, s = 1.0 / (cross + abs(wu)), 1.0 / (cross - abs(wu))
     a_up = share * 0.5 * (s - f)
     coef = {sd: 0.0, -sd: a_up}  # along coefficient by the sign of the move along u
     b = [min(_largest_b(coef[su], su, sy, v, wu, wn) for su in (1.0, -1.0)) for sy in (1.0, -1.0)]
