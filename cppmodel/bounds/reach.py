@@ -1,17 +1,7 @@
-"""Proven lower bounds on eqs 3-9's optimal makespan, cheap at any size (O(R log R + R M)).
+"""The reach bound for parallel rows: how far across the rows a UAV must go, plus the rows it flies.
 
-:func:`lower_bound` returns the largest of three bounds, each valid for eqs 3-9 with
-eq 3's launch delays, the flight limit and targets first (which only restrict the plans).
-Notation: UAV k (1-based) has delay ``d_k = t_s ceil(k/O)``, nondecreasing in k; a used
-UAV's time is ``T_k = d_k + F_k`` with ``F_k`` its closed flight; every row is flown whole
-by one UAV. Two facts carry all three bounds:
-
-* *Straight lines are fastest.* In a uniform wind slower than the airspeed, the
-  points a UAV can reach from p within time t form the disc of radius ``v t`` around
-  ``p + w t``, which grows with t; so the straight-line time ``t(p, q)`` never exceeds the
-  time of any path from p to q (the triangle inequality of :meth:`Graph.arc_time`).
-* *Lower-bounding every UAV by the best one.* Replacing each arc time by its minimum over
-  the fleet lowers every plan's times, so a bound of the relaxed times bounds the true ones.
+Split from :mod:`cppmodel.bounds` (whose docstring gives the two facts every bound rests
+on); :func:`reach` is its entry point, and its docstring the argument.
 """
 
 from __future__ import annotations
@@ -21,112 +11,6 @@ import math
 import numpy as np
 
 from cppmodel.graph import Graph
-from cppmodel.routing.arcs import row_neighbours
-
-
-def _classes(graph: Graph) -> list[int]:
-    """One UAV of each airspeed (UAVs of one airspeed have equal arc times)."""
-    return sorted({graph.speed_class(k) for k in range(graph.uavs)})
-
-
-def _fleet_min(graph: Graph, i, j) -> np.ndarray:
-    """The fleet's least flight minutes on arcs i -> j."""
-    return np.min([graph.arc_time(k, i, j) for k in _classes(graph)], axis=0)
-
-
-def _legs(graph: Graph) -> dict[str, np.ndarray]:
-    """Per row, fleet minima of: the row, the launch point to each end, each end to the launch point."""
-    R = graph.n_rows
-    s, e = 2 * np.arange(R) + 1, 2 * np.arange(R) + 2
-    z = np.zeros(R, dtype=int)
-    return {"row_f": _fleet_min(graph, s, e), "row_r": _fleet_min(graph, e, s),
-            "out_s": _fleet_min(graph, z, s), "out_e": _fleet_min(graph, z, e),
-            "home_s": _fleet_min(graph, s, z), "home_e": _fleet_min(graph, e, z)}
-
-
-def out_and_back(graph: Graph, prio=None) -> float:
-    """The row farthest from the launch point, flown alone.
-
-    Whoever flies row r, say UAV k, flies a closed route through r's two ends in some
-    direction, so by the triangle inequality ``T_k >= d_k + t(L, a) + t(a, b) + t(b, L)``
-    with (a, b) r's ends in flown order; hence ``T >= max_r min_{k, direction}(...)``,
-    and targets first fixes a target row's direction. O(R M).
-    """
-    M, R = graph.uavs, graph.n_rows
-    s, e, z = 2 * np.arange(R) + 1, 2 * np.arange(R) + 2, np.zeros(R, dtype=int)
-    best = np.full(R, np.inf)
-    fixed = np.full(R, -1)
-    if prio is not None:
-        fixed[list(prio.rows)] = [int(v) for v in prio.reversed]
-    for k in range(M):
-        t = lambda i, j: graph.arc_time(k, i, j)  # noqa: E731
-        fwd = t(z, s) + t(s, e) + t(e, z)
-        rev = t(z, e) + t(e, s) + t(s, z)
-        one = np.where(fixed == 0, fwd, np.where(fixed == 1, rev, np.minimum(fwd, rev)))
-        best = np.minimum(best, graph.delay(k + 1) + one)
-    return float(best.max())
-
-
-def _exit_costs(graph: Graph, legs: dict, k: int = 8) -> np.ndarray:
-    """Per row, a lower bound on the arc leaving it towards another row's end (fleet minimum).
-
-    Times to the ``k`` nearest rows are computed; rows farther away are at least the
-    k-th distance off, flown at most at airspeed + wind speed.
-    """
-    R = graph.n_rows
-    if R < 2:
-        return np.full(R, np.inf)
-    nb = np.asarray(row_neighbours(graph, k), dtype=int)
-    ends = graph.points[1:].reshape(R, 2, 2)
-    best = np.full(R, np.inf)
-    for a in (1, 2):
-        for b in (1, 2):
-            i = np.repeat(2 * np.arange(R) + a, nb.shape[1])
-            j = (2 * nb + b).reshape(-1)
-            best = np.minimum(best, _fleet_min(graph, i, j).reshape(R, -1).min(axis=1))
-    if nb.shape[1] < R - 1:  # rows beyond the k-th
-        far = np.linalg.norm(ends[nb[:, -1]][:, :, None, :] - ends[:, None, :, :], axis=-1).min(axis=(1, 2))
-        fastest = float(graph.airspeed.max()) + math.hypot(*graph.wind)
-        best = np.minimum(best, far / fastest)
-    return best
-
-
-def _min_uavs(graph: Graph, prio) -> int:
-    """The fewest UAVs that can share the targets within ``max_per_uav`` (1 without targets)."""
-    if prio is None or prio.max_per_uav is None:
-        return 1
-    return max(1, math.ceil(sum(prio.counts) / prio.max_per_uav))
-
-
-def workload(graph: Graph, prio=None) -> float:
-    """Total flight shared among the UAVs used, after their delays.
-
-    With m UAVs used, the flights add up to at least W_m: every row flown (its faster
-    direction), every row left once -- to another row's end or, for exactly the m
-    rows that end a route, home -- and m legs out to m distinct rows. Rows that
-    leave home cost ``home_r`` instead of the least exit ``x_r``, so the exits cost at
-    least ``sum x_r`` plus the m smallest ``home_r - x_r``; the m legs out at least the
-    m smallest ``out_r``. The m used UAVs have delays at least ``d_1 .. d_m`` and
-    ``F_k <= T - d_k`` (and ``<= max_flight_time_min``), so
-    ``T >= min over feasible m of (W_m + d_1 + ... + d_m) / m``. O(R log R).
-    """
-    M, R = graph.uavs, graph.n_rows
-    legs = _legs(graph)
-    rows = np.minimum(legs["row_f"], legs["row_r"]).sum()
-    x = _exit_costs(graph, legs)
-    home = np.minimum(legs["home_s"], legs["home_e"])
-    out = np.sort(np.minimum(legs["out_s"], legs["out_e"]))
-    x = np.minimum(x, home)  # a row may as well go home
-    ret = np.sort(home - x)
-    d = np.array([graph.delay(k + 1) for k in range(M)])
-    lim = graph.max_flight_time_min
-    best = np.inf
-    for m in range(_min_uavs(graph, prio), min(M, R) + 1):
-        w = rows + x.sum() + ret[:m].sum() + out[:m].sum()
-        if lim is not None and w > m * lim * (1 + 1e-12):
-            continue
-        best = min(best, (w + d[:m].sum()) / m)
-    return float(best) if np.isfinite(best) else float(out_and_back(graph, prio))
 
 
 def _parallel_frame(graph: Graph):
@@ -286,26 +170,3 @@ def _mixed(length: np.ndarray, reach_m: np.ndarray, oab_m: np.ndarray, c: np.nda
     """
     return max(_greedy_bound(lam * length, lam * reach_m + (1.0 - lam) * oab_m, c, d, graph.max_flight_time_min)
                for lam in lams)
-
-
-def lower_bound(graph: Graph, prio=None) -> tuple[float, str]:
-    """The best proven lower bound on the optimal makespan, and which argument gives it.
-
-    Parameters
-    ----------
-    graph : Graph
-        The turning-point graph (fleet, delays, wind, flight limit).
-    prio : PriorityRows, optional
-        Targets first: fixes target rows' directions and the fewest UAVs that can own them.
-
-    Returns
-    -------
-    (float, str)
-        The bound in minutes and its name: ``out-and-back``, ``workload`` or ``reach``.
-    """
-    if graph.n_rows == 0:
-        return 0.0, "empty"
-    found = {"out-and-back": out_and_back(graph, prio), "workload": workload(graph, prio),
-             "reach": reach(graph, prio)}
-    name = max(found, key=lambda k: (found[k], k))
-    return found[name], name
