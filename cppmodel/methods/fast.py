@@ -25,6 +25,11 @@ Four stages, each exploiting that rows lie side by side across the area:
    kept by record-to-record travel, the best plan remembered, re-split every
    ``resplit_every`` steps and, on small areas, balanced against every gap
    (:mod:`cppmodel.routing.search`, :mod:`cppmodel.routing.balance`).
+5. *Pair re-split* (:mod:`cppmodel.routing.window`), after the search (and before it
+   on big areas, where few steps follow): two routes next to each other along the
+   area cut again near their boundary, each side flown as a serpentine or a *folded*
+   serpentine (out on some rows, back on the others, so that it starts and ends near
+   the launch point whatever its row count), which no block cut can express.
 
 Targets first: target rows are heads (owned rows first, priority order, fixed entry;
 at most ``max_per_uav`` targets per UAV), never moved by stages 2-4 except by the
@@ -75,6 +80,8 @@ class FastParams:
     swap_every: int = param(10, "one step in this many exchanges two UAVs (routes or places) instead of a ruin")
     swaps: int = param(5, "descent rounds over the UAV order of a cut")
     balance_rows: int = param(150, "up to this many rows, the critical route is balanced against every gap")
+    window: int = param(8, "pair re-split: cut points tried either side of two neighbouring routes' boundary (0: off)")
+    fold: int = param(6, "pair re-split: folds of a serpentine tried within this many rows of a block's ends")
     time_limit_s: float = param(60.0, "wall-clock safety net in seconds (reported when it stops the search)")
 
     def __post_init__(self) -> None:
@@ -82,8 +89,9 @@ class FastParams:
                      "swap_every"):
             if getattr(self, name) < 1:
                 raise ValueError(name, "must be at least 1")
-        if self.swaps < 0 or self.balance_rows < 0:
-            raise ValueError("swaps" if self.swaps < 0 else "balance_rows", "must be at least 0")
+        for name in ("swaps", "balance_rows", "window", "fold"):
+            if getattr(self, name) < 0:
+                raise ValueError(name, "must be at least 0")
         for name in ("slack", "scatter"):
             if not 0 <= getattr(self, name) < 1:
                 raise ValueError(name, "must lie in [0, 1)")
@@ -97,25 +105,36 @@ def _orders(graph: Graph) -> list[np.ndarray]:
     return [np.arange(graph.n_rows)] + ([np.asarray(cells)] if cells is not None else [])
 
 
+def _ranks(graph: Graph) -> list[list[int]]:
+    """Position of every row in each row order of :func:`_orders`."""
+    out = []
+    for rows in _orders(graph):
+        rank = np.empty(graph.n_rows, dtype=np.int64)
+        rank[rows] = np.arange(graph.n_rows)
+        out.append(rank.tolist())
+    return out
+
+
 def _cut(graph: Graph, rows: np.ndarray, heads, swaps: int) -> tuple[BlockSplit, list[int]]:
     M = graph.uavs
     return best_blocks(graph, rows, boustrophedons(len(rows)), [list(range(M)), list(range(M))[::-1]],
                        heads, swaps)
 
 
-def start(graph: Graph, prio: PriorityRows | None, swaps: int) -> tuple[BlockSplit, list[int], list[int]] | None:
-    """The best block cut over row orders (and owner starts): (cut, UAV order, head lengths).
+def start(graph: Graph, prio: PriorityRows | None, swaps: int
+          ) -> tuple[BlockSplit, list[int], list[int], np.ndarray] | None:
+    """The best block cut over row orders (and owner starts): (cut, UAV order, head lengths, row order).
 
     None when the targets cannot be shared within ``max_per_uav``. The cut's makespan is
     ``inf`` when no cut keeps the flight limit.
     """
     M = graph.uavs
-    best = (BlockSplit(np.inf, ()), list(range(M)), [0] * M)
+    best = (BlockSplit(np.inf, ()), list(range(M)), [0] * M, np.arange(graph.n_rows))
     for rows in _orders(graph):
         cut, order = _cut(graph, rows, None, swaps)
         if prio is None:
             if cut.makespan < best[0].makespan:
-                best = (cut, order, [0] * M)
+                best = (cut, order, [0] * M, rows)
             continue
         routes = cut.routes or _cut(dataclasses.replace(graph, max_flight_time_min=None), rows, None, 0)[0].routes
         natural = own.natural_owners(graph, prio, routes)
@@ -129,11 +148,12 @@ def start(graph: Graph, prio: PriorityRows | None, swaps: int) -> tuple[BlockSpl
             hd = own.heads(prio, owners[n], M)
             cut, order = _cut(graph, free, hd, swaps)
             if cut.makespan < best[0].makespan or not best[0].routes:
-                best = (cut, order, [len(h) for h in hd])
+                best = (cut, order, [len(h) for h in hd], rows)
     return best
 
 
-def _relaxed_start(graph: Graph, prio: PriorityRows | None) -> tuple[BlockSplit, list[int], list[int]] | None:
+def _relaxed_start(graph: Graph, prio: PriorityRows | None
+                   ) -> tuple[BlockSplit, list[int], list[int], np.ndarray] | None:
     """A start that ignores the flight limit (the descent then works the excess away)."""
     return start(dataclasses.replace(graph, max_flight_time_min=None), prio, 0)
 
@@ -175,12 +195,12 @@ def solve_fast(graph: Graph, *, instance: str = "", prio: PriorityRows | None = 
         return no_plan(instance=instance, method="fast", status="no_solution", message=msg,
                        solve_seconds=time.perf_counter() - t0, solver="fast")
     steps = clock.iterations(min(params.iterations, max(20, params.row_steps // max(graph.n_rows, 1))))
-    search = Search(graph, prio, first[0].routes, first[2], first[1], params, seed, clock)
+    search = Search(graph, prio, first[0].routes, first[2], first[1], params, seed, clock, _ranks(graph))
     done = search.run(steps, params.evaluations)
     s = search.s
     stats = {"iterations": done, "accepted": search.lns.accepted, "evaluations": search.d.evaluations,
              "moves": search.d.moves, "resplits": search.resplits, "owner_moves": search.owner_moves,
-             "route_swaps": search.swaps, "start_min": float(first[0].makespan), "seed": seed,
+             "route_swaps": search.swaps, "pair_moves": search.pair_moves, "start_min": float(first[0].makespan), "seed": seed,
              "wall_limit_hit": clock.hit}
     if s.excess > TOL:
         return no_plan(instance=instance, method="fast", status="no_solution", message=limit_message(graph, "fast"),

@@ -15,6 +15,9 @@ counted steps, so that a seed fixes the result:
   work along the chain between them); with targets one in four hands a target row to
   another UAV's head; all kept by the same record-to-record rule, the best remembered;
 * every ``resplit_every`` steps the best plan is taken up again and re-split.
+* at the end (and, above ``balance_rows`` rows, at the start too) neighbouring routes
+  are re-split in pairs with folded serpentines (:mod:`cppmodel.routing.window`);
+  this never makes the best plan worse.
 """
 
 from __future__ import annotations
@@ -30,20 +33,22 @@ from cppmodel.routing.descent import Descent
 from cppmodel.routing.lns import Lns
 from cppmodel.routing.resplit import resplit
 from cppmodel.routing.routes import Routes
+from cppmodel.routing.window import neighbour_pairs, pair_split
 
 
 class Search:
     """Improves one start; ``params`` has the fields of :class:`cppmodel.methods.fast.FastParams`."""
 
-    def __init__(self, graph: Graph, prio, routes, nhead, order, params, seed: int, clock) -> None:
+    def __init__(self, graph: Graph, prio, routes, nhead, order, params, seed: int, clock, ranks=None) -> None:
         self.graph, self.prio, self.p, self.clock = graph, prio, params, clock
+        self.ranks = [list(range(graph.n_rows))] if ranks is None else [list(r) for r in ranks]
         self.rng = np.random.default_rng(seed)
         self.s = Routes(Arcs(graph), routes, nhead)
         self.order = list(order)
         self.d = Descent(self.s, row_neighbours(graph, params.neighbours), params.segment)
         self.lns = Lns(self.s, self.d, self.rng, size=min(params.ruin, graph.n_rows), scatter=params.scatter)
         self.best = (self.s.key, self.s.routes(), list(self.s.nhead))
-        self.resplits = self.owner_moves = self.swaps = 0
+        self.resplits = self.owner_moves = self.swaps = self.pair_moves = 0
         self.extra = 0  # evaluations made outside the descent (balancing)
 
     def work(self) -> int:
@@ -54,8 +59,11 @@ class Search:
         if better(self.s.key, self.best[0]):
             self.best = (self.s.key, self.s.routes(), list(self.s.nhead))
 
-    def resplit(self) -> None:
-        """Cut the joined routes again and balance the critical route; descend after each change."""
+    def resplit(self, pairs: bool = False) -> None:
+        """Cut the joined routes again and balance the critical route; descend after each change.
+
+        With ``pairs``, neighbouring routes are then re-split in pairs (:meth:`pairs`).
+        """
         cut, order = resplit(self.graph, self.s, self.order, self.p.swaps)
         if np.isfinite(cut.makespan) and cut.makespan < self.s.makespan - TOL and self.s.excess <= TOL:
             self.s.load(cut.routes, self.s.nhead)
@@ -66,7 +74,35 @@ class Search:
         self.extra += tried
         if moved:
             self.d.run(10 ** 9, self.clock)
+        if pairs:
+            self.pairs()
         self.remember()
+
+    def pairs(self, rounds: int = 3) -> None:
+        """Re-split neighbouring pairs of routes (:mod:`cppmodel.routing.window`) in up to ``rounds``
+        passes over the row orders in ``self.ranks``; a pair that failed is tried again only once
+        one of its routes has changed."""
+        if not self.p.window:
+            return
+        failed = set()
+        for _ in range(rounds):
+            found = False
+            for n, rank in enumerate(self.ranks):
+                for a, b in neighbour_pairs(self.s, rank):
+                    tag = (n, tuple(self.s.r[a]), tuple(self.s.r[b]))
+                    if tag in failed:
+                        continue
+                    new, blocks = pair_split(self.s, a, b, rank, self.p.window, self.p.fold)
+                    self.extra += blocks * (4 * self.p.fold + 2)  # arcs of one block, about
+                    if new is None:
+                        failed.add(tag)
+                        continue
+                    self.s.replace(new)
+                    self.pair_moves += 1
+                    found = True
+                    self.d.run(10 ** 9, self.clock, rows=[o >> 1 for k in new for o in self.s.r[k]])
+            if not found:
+                break
 
     def _keep(self, old, slack: float) -> bool:
         """Record-to-record travel: keep a change that improves, or stays within slack of the best."""
@@ -139,7 +175,7 @@ class Search:
         """The first descent and re-split, then up to ``steps`` steps within ``evaluations``; the steps made."""
         self.d.run(10 ** 9, self.clock)
         self.remember()
-        self.resplit()
+        self.resplit(pairs=self.graph.n_rows > self.p.balance_rows)  # few steps follow
         start, done = self.work(), 0
         while done < steps and self.work() - start < evaluations and not self.clock.expired():
             done += 1
@@ -155,6 +191,6 @@ class Search:
                 self.s.load(self.best[1], self.best[2])
                 self.resplit()
         self.s.load(self.best[1], self.best[2])
-        self.resplit()
+        self.resplit(pairs=True)
         self.s.load(self.best[1], self.best[2])
         return done
