@@ -1,4 +1,4 @@
-"""Benchmark: large areas, 20 to 10,000 rows -- fast against serpentine, gd, aco and OR-Tools.
+"""Benchmark: large areas, 20 to 10,000 rows -- auto and fast against serpentine, gd, aco and OR-Tools.
 
 Every suite instance (:mod:`large_instances`: convex, concave, with holes, strips; with
 and without targets, wind, mixed speeds, a flight limit) is written as a TOML file and
@@ -16,6 +16,10 @@ the acceptance checks of issue 10 (``.md``, also printed; ``--from-csv`` redoes 
 from a CSV). Timings on two shared cores vary up to ~3x.
 
     python benchmarks/bench_large.py --out benchmarks/results/large.csv
+    python benchmarks/bench_large.py --methods auto,fast --update --out benchmarks/results/large.csv
+
+(the second reruns two methods and keeps the CSV's other rows). Issue 10's checks are
+made of ``auto`` (the default of ``solve``) when the CSV has it, else of ``fast``.
 """
 
 from __future__ import annotations
@@ -84,13 +88,13 @@ def run_method(spec: Spec, path: Path, method: str, timeout: float) -> dict:
 
 
 def methods_for(spec: Spec, rows: int) -> list[str]:
-    """The methods run on one instance (by its nominal size)."""
-    out = ["fast"] + ([] if spec.targets else ["serpentine"])  # serpentine ignores targets
+    """The methods run on one instance (by its nominal size), those of ``--methods`` only when given."""
+    out = ["auto", "fast"] + ([] if spec.targets else ["serpentine"])  # serpentine ignores targets
     if rows <= ARGS.gd_max_rows:
         out += ["gd-priority", "aco-priority"] if spec.targets else ["gd", "aco"]
     if not spec.targets and rows <= ARGS.ortools_max_rows and HAVE_ORTOOLS:
         out.append("ortools")
-    return out
+    return [m for m in out if not ARGS.methods or m in ARGS.methods.split(",")]
 
 
 def overhead(work: Path) -> dict:
@@ -130,16 +134,17 @@ def table(df: pd.DataFrame) -> str:
 def acceptance(df: pd.DataFrame) -> list[str]:
     """Issue 10's checks on this run, one line each."""
     out = []
+    ours = "auto" if (df.method == "auto").any() else "fast"  # the issue asks it of auto, the default
     for name, d in df[df["size"].between(20, 1000) & (df["uavs"] <= 10)].groupby("instance"):
-        f, o = d[d.method == "fast"], d[d.method == "ortools"]
+        f, o = d[d.method == ours], d[d.method == "ortools"]
         if f.empty or o.empty or o.makespan_min.isna().all():
             continue
         f, o = f.iloc[0], o.iloc[0]
         good = f.makespan_min <= o.makespan_min * (1 + 1e-7) + 1e-6 and f.wall_s <= o.wall_s / 5  # JSON keeps 6 decimals
-        out.append(f"{'PASS' if good else 'FAIL'} {name}: fast {f.makespan_min:.3f} in {f.wall_s:.2f} s, "
+        out.append(f"{'PASS' if good else 'FAIL'} {name}: {ours} {f.makespan_min:.3f} in {f.wall_s:.2f} s, "
                    f"OR-Tools {o.makespan_min:.3f} in {o.wall_s:.2f} s")
     for size, uavs, wall, mb in ((1000, 10, 2.0, 600), (10_000, 20, 60.0, 2048)):
-        for _, r in df[(df["size"] == size) & (df["uavs"] == uavs) & (df.method == "fast")].iterrows():
+        for _, r in df[(df["size"] == size) & (df["uavs"] == uavs) & (df.method == ours)].iterrows():
             good = r.wall_s < wall and r.peak_mb < mb
             out.append(f"{'PASS' if good else 'FAIL'} {r.instance}: {r.wall_s:.2f} s (< {wall:g}), "
                        f"{r.peak_mb:.0f} MB (< {mb})")
@@ -189,6 +194,9 @@ def main(argv=None) -> int:
     ap.add_argument("--only", help="comma-separated instance names")
     ap.add_argument("--keep", help="folder to keep the generated instance files in")
     ap.add_argument("--from-csv", help="only redo the table, checks and figure from this CSV")
+    ap.add_argument("--methods", help="comma-separated: run only these (auto, fast, serpentine, gd, aco, ortools, ...)")
+    ap.add_argument("--update", action="store_true",
+                    help="keep --out's other rows: the (instance, method) pairs run now replace theirs")
     ARGS = ap.parse_args(argv)
     try:
         import ortools  # noqa: F401
@@ -214,7 +222,14 @@ def main(argv=None) -> int:
             rows.append(r)
             print(f"{spec.name:32s} {m:13s} {r['status']:11s} {r['makespan_min'] or float('nan'):11.4f} "
                   f"{r['wall_s']:7.2f} s {r['peak_mb']:7.0f} MB", flush=True)
-    df = finish(pd.DataFrame(rows))
+    df = pd.DataFrame(rows)
+    if ARGS.update and Path(ARGS.out).exists():
+        old = pd.read_csv(ARGS.out)
+        ran = set(zip(df.instance, df.method))
+        old = old[[(i, m) not in ran for i, m in zip(old.instance, old.method)]]
+        df = pd.concat([old[[c for c in df.columns if c in old.columns]], df], ignore_index=True)
+        df = df.sort_values(["size", "instance", "method"], kind="stable", ignore_index=True)
+    df = finish(df)
     write_csv(Path(ARGS.out), df)
     report(df, Path(ARGS.out))
     return 0
