@@ -32,8 +32,8 @@ from cppmodel.config import SolverConfig
 from cppmodel.errors import SolverUnavailable
 from cppmodel.methods.exact import solve_exact
 from cppmodel.methods.milp import solve_milp
+from cppmodel.modeling.solvers import check_solver
 from cppmodel.pipeline import graph_of
-from cppmodel.solvers import check_solver
 
 ROOT = Path(__file__).resolve().parents[1]
 SIZES = "4x2x1,4x3x2,6x2x1,6x3x2,6x4x2,8x2x1,8x3x2,8x4x2,9x3x1,9x4x2,9x5x2,10x4x2,12x4x1,12x4x2,14x4x2,14x5x2"

@@ -24,12 +24,12 @@ T0 = time.perf_counter()
 from cppmodel.area.geometry import generate_rows  # noqa: E402 - timed from the first line
 from cppmodel.area.reader import load_instance  # noqa: E402
 from cppmodel.config import SolverConfig  # noqa: E402
-from cppmodel.methods import rowmodel  # noqa: E402
 from cppmodel.methods.milp import load_model  # noqa: E402
+from cppmodel.modeling import rowmodel  # noqa: E402
+from cppmodel.modeling.solvers import solve  # noqa: E402
 from cppmodel.pipeline import graph_of  # noqa: E402
 from cppmodel.plans.checker import plan_problems  # noqa: E402
 from cppmodel.plans.plan import make_plan  # noqa: E402
-from cppmodel.solvers import solve  # noqa: E402
 
 
 def the_graph(args, with_targets: bool = False):

@@ -78,7 +78,7 @@ def cmd_solve(args) -> int:
 
         check_output_dir(args.out, "--out")
     if registry.get(args.method).uses_solver or args.solver or args.config:
-        from cppmodel.solvers import check_solver
+        from cppmodel.modeling.solvers import check_solver
 
         check_solver(cfg.solver, flag="--solver" if args.solver else "solver.name")  # before any model
     inst = _load(args)

@@ -2,8 +2,13 @@
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 from cppmodel.pipeline import Run
 from cppmodel.plans.planfile import file_sha256, with_checksum
+
+if TYPE_CHECKING:
+    import pandas
 
 
 def _r(x, nd=6):

@@ -3,29 +3,29 @@
 Four stages, each exploiting that rows lie side by side across the area:
 
 1. *Blocks.* The rows, in their order across the area (and in boustrophedon-cell order
-   when lines meet the area in several segments, :mod:`cppmodel.routing.order`), are cut
-   into launch-ordered blocks by the exact min-max cut of :mod:`cppmodel.routing.blocks`:
+   when lines meet the area in several segments, :mod:`cppmodel.search.order`), are cut
+   into launch-ordered blocks by the exact min-max cut of :mod:`cppmodel.search.blocks`:
    each block flown as the best of four serpentines (either end first, either direction
    first), eq 3's delays and the flight limit included, then a descent over the order
    of the UAVs along the area. The serpentine baseline is one of these cuts, so ``fast``
    never does worse. O(P M R) per bisection step.
-2. *Descent* (:mod:`cppmodel.routing.descent`): first-improvement local search on
+2. *Descent* (:mod:`cppmodel.search.descent`): first-improvement local search on
    (excess over the flight limit, makespan, sum of times) with 2-opt and direction
    flips inside a route, or-opt, relocation of 1-3 consecutive rows to another route
    (or a spare UAV), tail exchanges (2-opt*) and crossed exchanges between routes; all
    evaluated in O(1) from prefix sums and on-demand arcs, candidates from the 8 nearest
    rows; don't-look bits keep a pass near O(R).
-3. *Re-split* (:mod:`cppmodel.routing.resplit`): the routes joined and cut again
+3. *Re-split* (:mod:`cppmodel.search.resplit`): the routes joined and cut again
    optimally, which moves work along chains of UAVs that no two-route move can.
-4. *Ruin and recreate* (:mod:`cppmodel.routing.lns`): strings of rows around a seed are
+4. *Ruin and recreate* (:mod:`cppmodel.search.lns`): strings of rows around a seed are
    taken out of neighbouring routes (or rows anywhere, ``scatter``), put back where they
    hurt least and repaired by the descent; one step in ``swap_every`` instead gives two
    UAVs of different delay or speed each other's routes, or each other's places along
    the area (then re-split), and with targets one in four hands a target row to another UAV;
    kept by record-to-record travel, the best plan remembered, re-split every
    ``resplit_every`` steps and, on small areas, balanced against every gap
-   (:mod:`cppmodel.routing.search`, :mod:`cppmodel.routing.balance`).
-5. *Pair re-split* (:mod:`cppmodel.routing.window`), after the search (and before it
+   (:mod:`cppmodel.search.engine`, :mod:`cppmodel.search.balance`).
+5. *Pair re-split* (:mod:`cppmodel.search.window`), after the search (and before it
    on big areas, where few steps follow): two routes next to each other along the
    area cut again near their boundary, each side flown as a serpentine or a *folded*
    serpentine (out on some rows, back on the others, so that it starts and ends near
@@ -56,12 +56,12 @@ from cppmodel.graph import Graph
 from cppmodel.methods.base import Method, Problem, param
 from cppmodel.plans.plan import Plan, make_plan, no_plan
 from cppmodel.plans.targets import PriorityRows
-from cppmodel.routing import owners as own
-from cppmodel.routing.blocks import BlockSplit, best_blocks, boustrophedons
 from cppmodel.routing.codes import TOL, decode
-from cppmodel.routing.order import cell_order
-from cppmodel.routing.search import Search
 from cppmodel.routing.split import limit_message, wall_note
+from cppmodel.search import owners as own
+from cppmodel.search.blocks import BlockSplit, best_blocks, boustrophedons
+from cppmodel.search.engine import Search
+from cppmodel.search.order import cell_order
 
 
 @dataclass(frozen=True)

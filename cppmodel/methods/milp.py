@@ -31,10 +31,10 @@ from cppmodel.budget import Budget
 from cppmodel.config import SolverConfig
 from cppmodel.errors import InputError
 from cppmodel.graph import Graph
-from cppmodel.methods.arcmodel import NotWholeRows, routes_from_x, warm_start  # noqa: F401 - re-exported
 from cppmodel.methods.base import Method, Problem, param
+from cppmodel.modeling.arcmodel import NotWholeRows, routes_from_x, warm_start  # noqa: F401 - re-exported
+from cppmodel.modeling.solvers import check_solver, solve
 from cppmodel.plans.plan import Plan, make_plan, no_plan
-from cppmodel.solvers import check_solver, solve
 
 
 SWITCH = (True, False, "auto")
@@ -100,7 +100,7 @@ def family(am) -> str:
 
 def model_data(am, graph: Graph, prio=None, *, instance: str = "", model: str = "") -> dict:
     """The data dict of a model file's family for ``graph`` (and the target rows)."""
-    from cppmodel.methods import rowmodel
+    from cppmodel.modeling import rowmodel
 
     fam = family(am)
     if fam == "arcs":
@@ -159,7 +159,7 @@ def _instance(am, data: dict, model: str):
 
 def _set_start(inst, graph: Graph, fam: str, solver: SolverConfig, start, cutoff: bool):
     """Apply the warm start: (solver with the time left, whether a start was set, its source, notes)."""
-    from cppmodel.methods import rowmodel
+    from cppmodel.modeling import rowmodel
 
     source = "given"
     if callable(start):
@@ -186,7 +186,7 @@ def solve_milp(graph: Graph, solver: SolverConfig, *, instance: str = "", model:
     from the solver's). ``symmetry``: see :func:`symmetry_note`. What was done to the
     model is in ``stats``, the plan's message and ``say`` (progress lines).
     """
-    from cppmodel.methods import rowmodel
+    from cppmodel.modeling import rowmodel
 
     check_solver(solver)
     am = load_model(model)

@@ -42,14 +42,14 @@ from cppmodel.config import SolverConfig
 from cppmodel.methods.base import Method, Problem, param
 from cppmodel.routing.decompose import (class_tables, decompose, fleet_groups, incumbent, no_idle_before,
                                         region_time)
-from cppmodel.routing.regions import region_parts
-from cppmodel.routing.tours import speed_classes
-from cppmodel.routing.heldkarp import HeldKarp
-from cppmodel.routing.sweeps import LazyTimes
-from cppmodel.plans.targets import PriorityRows
 from cppmodel.graph import Graph
+from cppmodel.modeling.solvers import solve
 from cppmodel.plans.plan import Plan, make_plan, no_plan
-from cppmodel.solvers import solve
+from cppmodel.plans.targets import PriorityRows
+from cppmodel.routing.heldkarp import HeldKarp
+from cppmodel.routing.regions import region_parts
+from cppmodel.routing.sweeps import LazyTimes
+from cppmodel.routing.tours import speed_classes
 
 Seq = list[tuple[int, bool]]
 

@@ -67,7 +67,7 @@ def budget_for(method: Method, params, cfg: Config, time_limit_s: float | None =
 
 def load_config(path: str | Path | None) -> Config:
     """Read a config file and check every method table in it (a typo fails whatever runs)."""
-    from cppmodel.solvers import check_options
+    from cppmodel.modeling.solvers import check_options
 
     cfg = read_config(path, SECTIONS)
     for m in METHODS.values():

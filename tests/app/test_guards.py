@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 
-from conftest import DATA, INSTANCES, assert_one_line_error, cli, instance_dict
+from conftest import DATA, assert_one_line_error, cli, instance_dict
 from cppmodel.area.reader import parse_instance
 from cppmodel.errors import InputError
 

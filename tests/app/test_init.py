@@ -10,7 +10,7 @@ import tomllib
 import pytest
 
 from conftest import INSTANCES
-from cppmodel.app.init import add_init_parser, cmd_init, write_instance_toml
+from cppmodel.app.init import add_init_parser, write_instance_toml
 from cppmodel.area.geometry import generate_rows
 from cppmodel.area.reader import load_instance
 from cppmodel.errors import InputError

@@ -8,7 +8,6 @@ Times are true ground distances: every UAV's flight minutes x speed equals the g
 from __future__ import annotations
 
 import json
-import math
 import subprocess
 import sys
 import xml.etree.ElementTree as ET

@@ -108,7 +108,7 @@ def test_projected_file_is_planned_on_the_ground(tmp_path):
     to_utm = Transformer.from_crs("EPSG:4326", "EPSG:32650", always_xy=True)
     shell = [to_utm.transform(*p) for p in SHELL]
     hole = [to_utm.transform(*p) for p in HOLE]
-    path = ogr(tmp_path / "utm.gpkg", "GPKG", [Polygon(shell, [hole])], ["Cay"], crs="EPSG:32650")
+    ogr(tmp_path / "utm.gpkg", "GPKG", [Polygon(shell, [hole])], ["Cay"], crs="EPSG:32650")
     launch = list(to_utm.transform(*BASE["launch"]))
     inst = parse_instance(dict(BASE, launch=launch, area={"file": "utm.gpkg"}), str(tmp_path / "i.toml"))
     assert inst.crs == "EPSG:32650" and inst.projector.local_crs.startswith("+proj=aeqd")

@@ -1,4 +1,4 @@
-"""Tests for models/coverage_rows.py, models/priority_rows.py and cppmodel.methods.rowmodel."""
+"""Tests for models/coverage_rows.py, models/priority_rows.py and cppmodel.modeling.rowmodel."""
 
 from __future__ import annotations
 
@@ -17,13 +17,13 @@ from hypothesis import strategies as st
 from conftest import ROOT, best_flight, eq3_delay, graph_of, random_rows, rows_instance, SPEED_M_PER_MIN
 from cppmodel.config import SolverConfig
 from cppmodel.datfile import dat_text
-from cppmodel.methods import rowmodel
 from cppmodel.methods.exact import solve_exact
 from cppmodel.methods.milp import load_model
+from cppmodel.modeling import rowmodel
+from cppmodel.modeling.solvers import solve
 from cppmodel.plans.checker import plan_problems
 from cppmodel.plans.plan import make_plan
 from cppmodel.plans.targets import PriorityRows, targets_first_ok
-from cppmodel.solvers import solve
 
 SOLVER = SolverConfig(time_limit_s=30.0)
 ROWS_MODEL = ROOT / "models" / "coverage_rows.py"

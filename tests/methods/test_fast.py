@@ -14,10 +14,10 @@ from cppmodel.methods.fast import FastParams, solve_fast
 from cppmodel.methods.serpentine import solve_serpentine
 from cppmodel.plans.checker import plan_problems
 from cppmodel.plans.targets import PriorityRows, targets_first_ok
-from cppmodel.routing import moves as mv
 from cppmodel.routing.arcs import Arcs, row_neighbours
-from cppmodel.routing.blocks import best_blocks, boustrophedons
-from cppmodel.routing.routes import Routes
+from cppmodel.search import moves as mv
+from cppmodel.search.blocks import best_blocks, boustrophedons
+from cppmodel.search.routes import Routes
 
 QUICK = FastParams(iterations=60)
 

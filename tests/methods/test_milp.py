@@ -12,12 +12,12 @@ import pytest
 import pyomo.environ as pyo
 
 from conftest import DATA, cli, cli_json, random_rows, rows_instance, graph_of
-from cppmodel.plans.checker import plan_problems
+from cppmodel.area.reader import load_instance
 from cppmodel.config import Config, SolverConfig
 from cppmodel.errors import InputError, SolverUnavailable
 from cppmodel.methods.exact import solve_exact
-from cppmodel.area.reader import load_instance
 from cppmodel.methods.milp import load_model, solve_milp
+from cppmodel.plans.checker import plan_problems
 
 CFG = SolverConfig(time_limit_s=30.0)
 
@@ -256,7 +256,7 @@ def test_warm_start_is_auto_from_fast_above_ten_rows(monkeypatch, n_rows, milp, 
     """The default warm_start = "auto": fast's plan for a row model above 10 rows, unless set explicitly."""
     import cppmodel.methods.milp as milp_module
     from cppmodel.pipeline import run
-    from cppmodel.solvers import SolveResult
+    from cppmodel.modeling.solvers import SolveResult
 
     calls = []
     monkeypatch.setattr(milp_module, "solve", lambda inst, cfg, **kw: calls.append(kw) or SolveResult(

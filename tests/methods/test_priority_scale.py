@@ -12,14 +12,14 @@ from conftest import INSTANCES
 from cppmodel.area.reader import load_instance
 from cppmodel.config import Config, SolverConfig
 from cppmodel.graph import build_graph
-from cppmodel.routing.decompose import region_time
 from cppmodel.methods.priority import decomposition_data, solve_priority
-from cppmodel.routing.regions import region_parts
 from cppmodel.methods.uniform import solve_uniform
 from cppmodel.pipeline import run
 from cppmodel.plans.checker import plan_problems
 from cppmodel.plans.targets import PriorityRows, targets_first_ok
 from cppmodel.routing.blockdp import BlockDP, Group
+from cppmodel.routing.decompose import region_time
+from cppmodel.routing.regions import region_parts
 from cppmodel.routing.sweeps import block_table
 
 CFG = SolverConfig(time_limit_s=60.0)
@@ -47,7 +47,7 @@ def _prio(rng, R, n_max=5, cap=3):
 def _model_status(g, prio):
     """HiGHS's verdict on models/priority.py with the full data (every UAV, every pair)."""
     from cppmodel.methods.milp import load_model
-    from cppmodel.solvers import solve
+    from cppmodel.modeling.solvers import solve
 
     data, _ = decomposition_data(g, prio)
     return solve(load_model("priority").create_instance(data), CFG).status
@@ -156,7 +156,7 @@ def test_candidate_pairs_keep_the_models_optimum():
     import pyomo.environ as pyo
 
     from cppmodel.methods.milp import load_model
-    from cppmodel.solvers import solve
+    from cppmodel.modeling.solvers import solve
 
     rng = np.random.default_rng(11)
     g = _graph(rng, 7, 4, 2)

@@ -29,7 +29,7 @@ def library() -> SimpleNamespace:
     from cppmodel.config import parse_config
     from cppmodel.methods import registry
     from cppmodel.pipeline import run
-    from cppmodel.solvers import check_solver
+    from cppmodel.modeling.solvers import check_solver
     from cppmodel.tables import Table, read_toml
 
     return SimpleNamespace(load_grid=load_grid, write_csv=write_csv, write_figure=write_figure, write_json=write_json,

@@ -11,7 +11,7 @@ by string removals for vehicle routing problems", Transportation Science 54, 202
   each in the gap next to one of its neighbours, or in an unused UAV, where it raises
   (excess, the largest UAV time, the added flight) least; a gap is skipped now and
   then (``blink``) for variety;
-* descend from the rows that moved (:class:`~cppmodel.routing.descent.Descent`);
+* descend from the rows that moved (:class:`~cppmodel.search.descent.Descent`);
 * keep the result when it improves (excess, makespan, sum of times), else roll back.
 
 Every choice draws from one seeded generator, so a seed fixes the search.
@@ -22,8 +22,8 @@ from __future__ import annotations
 import numpy as np
 
 from cppmodel.routing.codes import better
-from cppmodel.routing.descent import Descent
-from cppmodel.routing.routes import Routes
+from cppmodel.search.descent import Descent
+from cppmodel.search.routes import Routes
 
 
 def insert_cost(s: Routes, o: int, b: int, g: int) -> float:

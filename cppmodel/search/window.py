@@ -1,6 +1,6 @@
 """Pair re-split: two neighbouring UAVs' rows cut again, each block in its best folded pattern.
 
-The block cut (:mod:`cppmodel.routing.blocks`) flies each block as a serpentine, which
+The block cut (:mod:`cppmodel.search.blocks`) flies each block as a serpentine, which
 ends on the side that the parity of its row count dictates. A *folded* serpentine
 fixes that: from the launch point it sweeps rows ``m..j-1`` one way, jumps back and
 sweeps ``m-1..i`` the other way (``A``), or sweeps ``i..m-1`` and then ``j-1..m``
@@ -18,7 +18,7 @@ from __future__ import annotations
 from typing import Sequence
 
 from cppmodel.routing.codes import better
-from cppmodel.routing.routes import Routes
+from cppmodel.search.routes import Routes
 
 
 class Line:
@@ -26,7 +26,7 @@ class Line:
 
     ``code[g][p]`` is row ``rows[p]`` oriented ``(p + g) % 2``; ``up[g]`` and ``dn[g]``
     accumulate row flights and transits flown with rising and falling positions, as the
-    prefix sums of :class:`~cppmodel.routing.routes.Routes` do.
+    prefix sums of :class:`~cppmodel.search.routes.Routes` do.
     """
 
     def __init__(self, t, fly: Sequence[float], rows: Sequence[int]) -> None:

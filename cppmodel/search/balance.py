@@ -6,14 +6,14 @@ far UAV's slack). For the critical route, these moves try every position of ever
 other route: relocate one or two of its rows (either direction) and exchange one of its
 rows with any other row (each flown either way); the best improvement is applied, until
 none is left. One round is O(n_crit R) evaluations, so it runs only where R is modest
-(``max_rows``); above, the neighbour lists of :mod:`cppmodel.routing.descent` suffice.
+(``max_rows``); above, the neighbour lists of :mod:`cppmodel.search.descent` suffice.
 """
 
 from __future__ import annotations
 
-from cppmodel.routing import moves as mv
 from cppmodel.routing.codes import better
-from cppmodel.routing.routes import Routes
+from cppmodel.search import moves as mv
+from cppmodel.search.routes import Routes
 
 
 def _swap(s: Routes, a: int, i: int, b: int, j: int, fa: bool, fb: bool) -> dict[int, float]:

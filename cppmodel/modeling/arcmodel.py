@@ -2,7 +2,7 @@
 
 The paper's nodes: 1 is the launch point, row r's ends are 2r+2 (start) and 2r+3 (end);
 ``X[i, j, k] = 1`` when UAV k flies the arc i -> j. The row-level models have their own
-glue in :mod:`cppmodel.methods.rowmodel`.
+glue in :mod:`cppmodel.modeling.rowmodel`.
 """
 
 from __future__ import annotations

@@ -4,7 +4,7 @@ Moves that change one or two routes cannot shift work along a chain of UAVs (the
 critical UAV gives a row to its neighbour, who gives one to the next, ...); the optimal
 cut of a giant sequence does exactly that, for every cut point at once, and reassigns
 the pieces to the UAVs by a descent over their order
-(:func:`cppmodel.routing.blocks.best_blocks`). The routes are joined in a given UAV
+(:func:`cppmodel.search.blocks.best_blocks`). The routes are joined in a given UAV
 order, each flown forwards or backwards so that the hops between consecutive routes are
 shortest (a two-state dynamic programme over the routes); the cut may fly a piece
 either way. Cutting at the old route ends gives the old plan back, so a re-split never
@@ -18,8 +18,8 @@ from typing import Sequence
 import numpy as np
 
 from cppmodel.graph import Graph
-from cppmodel.routing.blocks import BlockSplit, Pattern, best_blocks
-from cppmodel.routing.routes import Routes
+from cppmodel.search.blocks import BlockSplit, Pattern, best_blocks
+from cppmodel.search.routes import Routes
 
 
 def _oriented(s: Routes, order: Sequence[int]) -> list[list[int]]:

@@ -19,7 +19,7 @@ import numpy as np
 from cppmodel.graph import Graph
 from cppmodel.plans.targets import PriorityRows
 from cppmodel.routing.heads import heads_of
-from cppmodel.routing.routes import Routes
+from cppmodel.search.routes import Routes
 
 
 def _fits(prio: PriorityRows, owner: Sequence[int], uavs: int) -> bool:

@@ -1,7 +1,7 @@
-"""Local-search moves on :class:`~cppmodel.routing.routes.Routes`, each evaluated in O(1).
+"""Local-search moves on :class:`~cppmodel.search.routes.Routes`, each evaluated in O(1).
 
 Every evaluator returns the new flights of the routes the move changes (a
-:data:`~cppmodel.routing.routes.Change`), computed from the routes' prefix sums and a few
+:data:`~cppmodel.search.routes.Change`), computed from the routes' prefix sums and a few
 on-demand arcs; the matching ``apply_*`` builds the new code lists. Positions below a
 route's head length are never moved (targets first). The moves:
 
@@ -15,7 +15,7 @@ route's head length are never moved (targets first). The moves:
 
 from __future__ import annotations
 
-from cppmodel.routing.routes import Change, Routes
+from cppmodel.search.routes import Change, Routes
 
 
 def reverse(s: Routes, k: int, i: int, j: int) -> Change:

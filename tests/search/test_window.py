@@ -1,4 +1,4 @@
-"""The pair re-split of cppmodel.routing.window against enumeration and on strip-50r-6u-s0.
+"""The pair re-split of cppmodel.search.window against enumeration and on strip-50r-6u-s0.
 
 Every check recomputes flights independently: the patterns are built as explicit code
 lists and timed by :meth:`cppmodel.routing.arcs.Arcs.flight`, and the best pair cut is
@@ -18,8 +18,8 @@ import tomllib
 from conftest import ROOT, graph_of, rows_instance
 from cppmodel.graph import Graph
 from cppmodel.routing.arcs import Arcs
-from cppmodel.routing.routes import Routes
-from cppmodel.routing.window import Line, neighbour_pairs, pair_split
+from cppmodel.search.routes import Routes
+from cppmodel.search.window import Line, neighbour_pairs, pair_split
 
 
 def _graph(seed: int, n: int, uavs: int, wind: bool) -> Graph:

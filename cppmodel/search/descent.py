@@ -1,4 +1,4 @@
-"""First-improvement descent over the moves of :mod:`cppmodel.routing.moves`, with don't-look bits.
+"""First-improvement descent over the moves of :mod:`cppmodel.search.moves`, with don't-look bits.
 
 Candidates come from the geometry: a row is tried next to its nearest rows
 (:func:`~cppmodel.routing.arcs.row_neighbours`), wherever they are flown, so one pass
@@ -18,9 +18,9 @@ from __future__ import annotations
 from collections import deque
 from typing import Iterator
 
-from cppmodel.routing import moves as mv
 from cppmodel.routing.codes import TOL, better
-from cppmodel.routing.routes import Routes
+from cppmodel.search import moves as mv
+from cppmodel.search.routes import Routes
 
 class Descent:
     """Local search on one :class:`Routes` with row neighbour lists."""

@@ -1,22 +1,22 @@
 """The improvement engine of ``fast``: descent, re-splits, balancing, ruin and recreate, swaps.
 
-:class:`Search` holds one :class:`~cppmodel.routing.routes.Routes` and improves it in
+:class:`Search` holds one :class:`~cppmodel.search.routes.Routes` and improves it in
 counted steps, so that a seed fixes the result:
 
-* a full descent (:mod:`cppmodel.routing.descent`) and a re-split
-  (:mod:`cppmodel.routing.resplit`), then balancing of the critical route against
-  every gap (:mod:`cppmodel.routing.balance`, small areas only);
+* a full descent (:mod:`cppmodel.search.descent`) and a re-split
+  (:mod:`cppmodel.search.resplit`), then balancing of the critical route against
+  every gap (:mod:`cppmodel.search.balance`, small areas only);
 * steps until ``steps`` are made or ``evaluations`` units of work are spent (move
   evaluations, and a quarter per row whose prefix sums are rebuilt: a measure that
   is the same on any machine): mostly a ruin-and-recreate
-  step (:mod:`cppmodel.routing.lns`); one in ``swap_every`` instead, alternately, gives
+  step (:mod:`cppmodel.search.lns`); one in ``swap_every`` instead, alternately, gives
   two UAVs of different delay or speed each other's routes and repairs both, or
   exchanges two such UAVs in the order along the area and re-splits (the cut then moves
   work along the chain between them); with targets one in four hands a target row to
   another UAV's head; all kept by the same record-to-record rule, the best remembered;
 * every ``resplit_every`` steps the best plan is taken up again and re-split.
 * at the end (and, above ``balance_rows`` rows, at the start too) neighbouring routes
-  are re-split in pairs with folded serpentines (:mod:`cppmodel.routing.window`);
+  are re-split in pairs with folded serpentines (:mod:`cppmodel.search.window`);
   this never makes the best plan worse.
 """
 
@@ -25,15 +25,15 @@ from __future__ import annotations
 import numpy as np
 
 from cppmodel.graph import Graph
-from cppmodel.routing import owners as own
 from cppmodel.routing.arcs import Arcs, row_neighbours
-from cppmodel.routing.balance import balance
 from cppmodel.routing.codes import TOL, better
-from cppmodel.routing.descent import Descent
-from cppmodel.routing.lns import Lns
-from cppmodel.routing.resplit import resplit
-from cppmodel.routing.routes import Routes
-from cppmodel.routing.window import neighbour_pairs, pair_split
+from cppmodel.search import owners as own
+from cppmodel.search.balance import balance
+from cppmodel.search.descent import Descent
+from cppmodel.search.lns import Lns
+from cppmodel.search.resplit import resplit
+from cppmodel.search.routes import Routes
+from cppmodel.search.window import neighbour_pairs, pair_split
 
 
 class Search:
@@ -79,7 +79,7 @@ class Search:
         self.remember()
 
     def pairs(self, rounds: int = 3) -> None:
-        """Re-split neighbouring pairs of routes (:mod:`cppmodel.routing.window`) in up to ``rounds``
+        """Re-split neighbouring pairs of routes (:mod:`cppmodel.search.window`) in up to ``rounds``
         passes over the row orders in ``self.ranks``; a pair that failed is tried again only once
         one of its routes has changed."""
         if not self.p.window:
