@@ -30,6 +30,9 @@ Four stages, each exploiting that rows lie side by side across the area:
    area cut again near their boundary, each side flown as a serpentine or a *folded*
    serpentine (out on some rows, back on the others, so that it starts and ends near
    the launch point whatever its row count), which no block cut can express.
+6. *Rival* (:mod:`cppmodel.search.foldcut`, without targets, up to ``exact_work``):
+   the exact cut over *all* UAV orders with folded blocks (a programme over how many
+   UAVs of each delay are used), polished at the end and kept if it beats the search.
 
 Targets first: target rows are heads (owned rows first, priority order, fixed entry;
 at most ``max_per_uav`` targets per UAV), never moved by stages 2-4 except by the
@@ -61,6 +64,7 @@ from cppmodel.routing.split import limit_message, wall_note
 from cppmodel.search import owners as own
 from cppmodel.search.blocks import BlockSplit, best_blocks, boustrophedons
 from cppmodel.search.engine import Search
+from cppmodel.search.foldcut import fold_cut, kinds, states
 from cppmodel.search.order import cell_order
 
 
@@ -82,6 +86,8 @@ class FastParams:
     balance_rows: int = param(150, "up to this many rows, the critical route is balanced against every gap")
     window: int = param(8, "pair re-split: cut points tried either side of two neighbouring routes' boundary (0: off)")
     fold: int = param(6, "pair re-split: folds of a serpentine tried within this many rows of a block's ends")
+    exact_work: int = param(20_000_000, "rival start: exact folded cut over all UAV orders, up to this table work "
+                                        "(0: off)")
     time_limit_s: float = param(60.0, "wall-clock safety net in seconds (reported when it stops the search)")
 
     def __post_init__(self) -> None:
@@ -89,7 +95,7 @@ class FastParams:
                      "swap_every"):
             if getattr(self, name) < 1:
                 raise ValueError(name, "must be at least 1")
-        for name in ("swaps", "balance_rows", "window", "fold"):
+        for name in ("swaps", "balance_rows", "window", "fold", "exact_work"):
             if getattr(self, name) < 0:
                 raise ValueError(name, "must be at least 0")
         for name in ("slack", "scatter"):
@@ -152,6 +158,21 @@ def start(graph: Graph, prio: PriorityRows | None, swaps: int
     return best
 
 
+def rival(graph: Graph, prio: PriorityRows | None, fold: int, work: int, than: float
+          ) -> tuple[tuple, list[int], float] | None:
+    """The exact cut over all UAV orders with folded blocks (:func:`~cppmodel.search.foldcut.fold_cut`),
+    best over the row orders, as (routes, UAV order, makespan); None unless it beats makespan ``than``.
+
+    Only without targets and when the programme's table work (count vectors x kinds x
+    (rows + 1)^2) stays within ``work``.
+    """
+    if prio is not None or not 0 < states(graph) * len(kinds(graph)) * (graph.n_rows + 1) ** 2 <= work:
+        return None
+    cuts = [fold_cut(graph, rows, fold) for rows in _orders(graph)]
+    cut, order = min(cuts, key=lambda c: c[0].makespan)
+    return (cut.routes, order, cut.makespan) if cut.makespan < than - TOL else None
+
+
 def _relaxed_start(graph: Graph, prio: PriorityRows | None
                    ) -> tuple[BlockSplit, list[int], list[int], np.ndarray] | None:
     """A start that ignores the flight limit (the descent then works the excess away)."""
@@ -195,12 +216,15 @@ def solve_fast(graph: Graph, *, instance: str = "", prio: PriorityRows | None = 
         return no_plan(instance=instance, method="fast", status="no_solution", message=msg,
                        solve_seconds=time.perf_counter() - t0, solver="fast")
     steps = clock.iterations(min(params.iterations, max(20, params.row_steps // max(graph.n_rows, 1))))
-    search = Search(graph, prio, first[0].routes, first[2], first[1], params, seed, clock, _ranks(graph))
+    other = rival(graph, prio, params.fold, params.exact_work, first[0].makespan)
+    search = Search(graph, prio, first[0].routes, first[2], first[1], params, seed, clock, _ranks(graph),
+                    other)
     done = search.run(steps, params.evaluations)
     s = search.s
     stats = {"iterations": done, "accepted": search.lns.accepted, "evaluations": search.d.evaluations,
              "moves": search.d.moves, "resplits": search.resplits, "owner_moves": search.owner_moves,
-             "route_swaps": search.swaps, "pair_moves": search.pair_moves, "start_min": float(first[0].makespan), "seed": seed,
+             "route_swaps": search.swaps, "pair_moves": search.pair_moves,
+             "rival_wins": search.rivals, "start_min": float(first[0].makespan), "seed": seed,
              "wall_limit_hit": clock.hit}
     if s.excess > TOL:
         return no_plan(instance=instance, method="fast", status="no_solution", message=limit_message(graph, "fast"),

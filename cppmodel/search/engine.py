@@ -17,7 +17,12 @@ counted steps, so that a seed fixes the result:
 * every ``resplit_every`` steps the best plan is taken up again and re-split.
 * at the end (and, above ``balance_rows`` rows, at the start too) neighbouring routes
   are re-split in pairs with folded serpentines (:mod:`cppmodel.search.window`);
-  this never makes the best plan worse.
+  this never makes the best plan worse;
+* last, a *rival* start (the exact folded cut over all UAV orders of
+  :mod:`cppmodel.search.foldcut`), when its makespan is within ``slack`` of the best, is
+  descended and re-split (pairs too) and kept if it does better: a deep local optimum
+  that the ruins rarely reach from the block start, and that they rarely leave, so it
+  competes at the end instead of replacing the start.
 """
 
 from __future__ import annotations
@@ -39,7 +44,10 @@ from cppmodel.search.window import neighbour_pairs, pair_split
 class Search:
     """Improves one start; ``params`` has the fields of :class:`cppmodel.methods.fast.FastParams`."""
 
-    def __init__(self, graph: Graph, prio, routes, nhead, order, params, seed: int, clock, ranks=None) -> None:
+    def __init__(self, graph: Graph, prio, routes, nhead, order, params, seed: int, clock, ranks=None,
+                 rival=None) -> None:
+        self.rival = rival  # another start without heads, (routes, UAV order, makespan): see run()
+        self.rivals = 0
         self.graph, self.prio, self.p, self.clock = graph, prio, params, clock
         self.ranks = [list(range(graph.n_rows))] if ranks is None else [list(r) for r in ranks]
         self.rng = np.random.default_rng(seed)
@@ -171,8 +179,22 @@ class Search:
         self.d.run(10_000, self.clock, rows=[o >> 1 for o in ra + rb])
         self.swaps += self._keep(old, slack)
 
+    def challenge(self) -> None:
+        """Polish the rival start (descent, re-split, pair re-splits); the better plan stays the best."""
+        routes, order, _ = self.rival
+        before, kept = self.best[0], self.order
+        self.s.load(routes, [0] * self.graph.uavs)
+        self.order = list(order)
+        self.d.run(10 ** 9, self.clock)
+        self.remember()
+        self.resplit(pairs=True)
+        self.rivals += self.best[0] is not before
+        if self.best[0] is before:
+            self.order = kept
+
     def run(self, steps: int, evaluations: int) -> int:
-        """The first descent and re-split, then up to ``steps`` steps within ``evaluations``; the steps made."""
+        """The first descent and re-split, then up to ``steps`` steps within ``evaluations``, then the
+        rival's polish (:meth:`challenge`); the steps made."""
         self.d.run(10 ** 9, self.clock)
         self.remember()
         self.resplit(pairs=self.graph.n_rows > self.p.balance_rows)  # few steps follow
@@ -192,5 +214,7 @@ class Search:
                 self.resplit()
         self.s.load(self.best[1], self.best[2])
         self.resplit(pairs=True)
+        if self.rival is not None and self.rival[2] < (1 + self.p.slack) * self.best[0][1]:
+            self.challenge()
         self.s.load(self.best[1], self.best[2])
         return done
