@@ -17,7 +17,7 @@ from cppmodel.area.model import Instance, Row
 from cppmodel.budget import Budget
 from cppmodel.config import Config
 from cppmodel.errors import InputError, PlanError
-from cppmodel.graph import Graph, build_graph
+from cppmodel.graph import Graph
 from cppmodel.methods import registry
 from cppmodel.methods.base import Method, Problem
 from cppmodel.plans.checker import plan_problems
@@ -39,11 +39,8 @@ class Run:
 
 
 def graph_of(inst: Instance, rows: tuple[Row, ...] | list[Row]) -> Graph:
-    """The turning-point graph of an instance's launch point, rows, fleet and wind."""
-    f = inst.fleet
-    return build_graph(inst.launch, rows, speeds_m_per_s=f.speeds_m_per_s, setup_time_min=f.setup_time_min,
-                       operators=f.operators, max_flight_time_min=f.max_flight_time_min,
-                       wind_m_per_s=inst.wind_vector_m_per_s, battery_swap_min=f.battery_swap_min)
+    """The turning-point graph of an instance's launch point, rows, fleet and wind (:meth:`Instance.graph`)."""
+    return inst.graph(rows)
 
 
 def target_rule(inst: Instance, cfg: Config) -> str:

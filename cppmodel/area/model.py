@@ -12,6 +12,7 @@ from dataclasses import dataclass, field, replace
 from typing import Any
 
 from cppmodel.errors import InputError
+from cppmodel.graph import Graph, build_graph
 
 Point = tuple[float, float]
 
@@ -129,6 +130,13 @@ class Instance:
     def wind_vector_m_per_s(self) -> Point:
         """The wind as the vector the air moves along, planning frame (y north), m/s."""
         return (0.0, 0.0) if self.wind is None else self.wind.vector
+
+    def graph(self, rows: "tuple[Row, ...] | list[Row]") -> Graph:
+        """The turning-point graph of the launch point, ``rows``, the fleet and the wind."""
+        f = self.fleet
+        return build_graph(self.launch, rows, speeds_m_per_s=f.speeds_m_per_s, setup_time_min=f.setup_time_min,
+                           operators=f.operators, max_flight_time_min=f.max_flight_time_min,
+                           wind_m_per_s=self.wind_vector_m_per_s, battery_swap_min=f.battery_swap_min)
 
     def with_fleet(self, uavs: int | None = None, operators: int | None = None) -> "Instance":
         """The same instance with another fleet size (the ``--uavs``/``--operators`` flags)."""

@@ -37,9 +37,7 @@ def evaluate(inst: Instance, data: dict, *, operators: int | None = None, tolera
         raise InputError(f"operators must be a positive integer, got {o!r}.")
     inst = inst.with_fleet(operators=o)
     rows = generate_rows(inst).rows
-    from cppmodel.pipeline import graph_of
-
-    graph = graph_of(inst, rows)
+    graph = inst.graph(rows)
     launch = inst.launch
     to_local = inst.projector.to_local if inst.projector is not None else (lambda pts: pts)
     speeds = inst.fleet.speeds_m_per_s
