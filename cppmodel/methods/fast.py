@@ -85,7 +85,7 @@ class FastParams:
     swaps: int = param(5, "descent rounds over the UAV order of a cut")
     balance_rows: int = param(150, "up to this many rows, the critical route is balanced against every gap")
     window: int = param(8, "pair re-split: cut points tried either side of two neighbouring routes' boundary (0: off)")
-    fold: int = param(6, "pair re-split: folds of a serpentine tried within this many rows of a block's ends")
+    fold: int = param(10, "pair re-split: folds of a serpentine tried within this many rows of a block's ends")
     exact_work: int = param(20_000_000, "rival start: exact folded cut over all UAV orders, up to this table work "
                                         "(0: off)")
     time_limit_s: float = param(60.0, "wall-clock safety net in seconds (reported when it stops the search)")
