@@ -204,6 +204,27 @@ def min_width_brute(coords) -> float:
     return best
 
 
+def parallel_rows(rng: np.random.Generator, n: int, *, min_len: float = 400.0, gap: float = 100.0,
+                  margin: tuple[float, float] = (100.0, 200.0)) -> list:
+    """``n`` rows on lines 150 m apart with ragged ends; a quarter of the lines cut in two.
+
+    A line runs from x0 ~ U(0, 400) for U(min_len, 2500) m; a cut line loses ``gap`` metres
+    at a point at least ``margin`` from its ends.
+    """
+    rows, line = [], 0
+    while len(rows) < n:
+        y = 75.0 + 150.0 * line
+        x0 = float(rng.uniform(0, 400))
+        x1 = x0 + float(rng.uniform(min_len, 2500))
+        if rng.random() < 0.25 and len(rows) + 2 <= n:
+            m = float(rng.uniform(x0 + margin[0], x1 - margin[1]))
+            rows += [((x0, y), (m, y)), ((m + gap, y), (x1, y))]
+        else:
+            rows.append(((x0, y), (x1, y)))
+        line += 1
+    return rows
+
+
 def random_rows(rng: np.random.Generator, n_rows: int):
     """``n_rows`` random segments (not necessarily parallel) in a 2 km box."""
     rows = []

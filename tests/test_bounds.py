@@ -7,29 +7,13 @@ import dataclasses
 import numpy as np
 import pytest
 
-from conftest import graph_of, random_rows, rows_instance
+from conftest import graph_of, parallel_rows, random_rows, rows_instance
 from cppmodel.bounds import lower_bound, out_and_back, reach, workload
 from cppmodel.graph import Graph
 from cppmodel.methods.exact import solve_exact
 from cppmodel.plans.targets import PriorityRows
 
 BOUNDS = {"out-and-back": out_and_back, "workload": workload, "reach": reach}
-
-
-def parallel_rows(rng: np.random.Generator, n: int) -> list:
-    """``n`` rows on lines 150 m apart, ragged ends, some lines in two segments."""
-    rows, line = [], 0
-    while len(rows) < n:
-        y = 75.0 + 150.0 * line
-        x0 = float(rng.uniform(0, 400))
-        x1 = x0 + float(rng.uniform(400, 2500))
-        if rng.random() < 0.25 and len(rows) + 2 <= n:
-            m = float(rng.uniform(x0 + 100, x1 - 200))
-            rows += [((x0, y), (m, y)), ((m + 100.0, y), (x1, y))]
-        else:
-            rows.append(((x0, y), (x1, y)))
-        line += 1
-    return rows
 
 
 def instance(seed: int) -> Graph:

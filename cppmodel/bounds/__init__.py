@@ -22,7 +22,7 @@ import math
 import numpy as np
 
 from cppmodel.graph import Graph
-from cppmodel.bounds.reach import reach
+from cppmodel.bounds.reach import reach, row_out_and_back
 from cppmodel.routing.arcs import row_neighbours
 
 
@@ -54,19 +54,13 @@ def out_and_back(graph: Graph, prio=None) -> float:
     with (a, b) r's ends in flown order; hence ``T >= max_r min_{k, direction}(...)``,
     and targets first fixes a target row's direction. O(R M).
     """
-    M, R = graph.uavs, graph.n_rows
-    s, e, z = 2 * np.arange(R) + 1, 2 * np.arange(R) + 2, np.zeros(R, dtype=int)
-    best = np.full(R, np.inf)
-    fixed = np.full(R, -1)
+    fixed = np.full(graph.n_rows, -1)
     if prio is not None:
         fixed[list(prio.rows)] = [int(v) for v in prio.reversed]
-    for k in range(M):
-        t = lambda i, j: graph.arc_time(k, i, j)  # noqa: E731
-        fwd = t(z, s) + t(s, e) + t(e, z)
-        rev = t(z, e) + t(e, s) + t(s, z)
-        one = np.where(fixed == 0, fwd, np.where(fixed == 1, rev, np.minimum(fwd, rev)))
-        best = np.minimum(best, graph.delay(k + 1) + one)
-    return float(best.max())
+    fwd, rev = row_out_and_back(graph)
+    one = np.where(fixed == 0, fwd, np.where(fixed == 1, rev, np.minimum(fwd, rev)))
+    d = np.array([graph.delay(k + 1) for k in range(graph.uavs)])
+    return float((d[:, None] + one).min(axis=0).max())
 
 
 def _exit_costs(graph: Graph, legs: dict, k: int = 8) -> np.ndarray:

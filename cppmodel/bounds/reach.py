@@ -130,7 +130,7 @@ def reach(graph: Graph, prio=None, shares=(0.0, 0.25, 0.5, 0.75, 1.0)) -> float:
     d = np.array([graph.delay(k + 1) for k in range(graph.uavs)])
     along = graph.points[1:] @ u - float(graph.points[0] @ u)
     a0 = max(0.0, float(along.min()), float(-along.max()))
-    oab = _row_out_and_back(graph)  # (M, R) minutes
+    oab = np.minimum(*row_out_and_back(graph))  # (M, R) minutes
     if not graph.has_wind:  # metres at each UAV's own speed
         c = 1.0 / graph.airspeed
         return _mixed(length, np.hypot(2 * across, 2 * a0), (oab / c[:, None]).min(axis=0), c, d, graph)
@@ -146,15 +146,22 @@ def reach(graph: Graph, prio=None, shares=(0.0, 0.25, 0.5, 0.75, 1.0)) -> float:
     return best
 
 
-def _row_out_and_back(graph: Graph) -> np.ndarray:
-    """Per UAV and row: the least closed flight from the launch point through the row's two ends."""
+def row_out_and_back(graph: Graph) -> tuple[np.ndarray, np.ndarray]:
+    """Per UAV and row (M, R): the closed flight launch -> start -> end -> launch, and the reverse.
+
+    Computed once per airspeed class (UAVs of one airspeed have equal times).
+    """
     R = graph.n_rows
     s, e, z = 2 * np.arange(R) + 1, 2 * np.arange(R) + 2, np.zeros(R, dtype=int)
-    out = np.empty((graph.uavs, R))
+    fwd, rev = np.empty((graph.uavs, R)), np.empty((graph.uavs, R))
     for k in range(graph.uavs):
+        c = graph.speed_class(k)
+        if c < k:
+            fwd[k], rev[k] = fwd[c], rev[c]
+            continue
         t = lambda i, j: graph.arc_time(k, i, j)  # noqa: E731
-        out[k] = np.minimum(t(z, s) + t(s, e) + t(e, z), t(z, e) + t(e, s) + t(s, z))
-    return out
+        fwd[k], rev[k] = t(z, s) + t(s, e) + t(e, z), t(z, e) + t(e, s) + t(s, z)
+    return fwd, rev
 
 
 def _mixed(length: np.ndarray, reach_m: np.ndarray, oab_m: np.ndarray, c: np.ndarray, d: np.ndarray,

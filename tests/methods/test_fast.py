@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from conftest import graph_of, random_rows, rows_instance
+from conftest import parallel_rows as _parallel_rows
 from cppmodel.graph import Graph
 from cppmodel.methods.exact import solve_exact
 from cppmodel.methods.fast import FastParams, solve_fast
@@ -23,19 +24,8 @@ QUICK = FastParams(iterations=60)
 
 
 def parallel_rows(rng: np.random.Generator, n: int) -> list:
-    """``n`` rows on lines 150 m apart with ragged ends; a quarter of the lines cut in two."""
-    rows, line = [], 0
-    while len(rows) < n:
-        y = 75.0 + 150.0 * line
-        x0 = float(rng.uniform(0, 400))
-        x1 = x0 + float(rng.uniform(600, 2500))
-        if rng.random() < 0.25 and len(rows) + 2 <= n:
-            m = float(rng.uniform(x0 + 200, x1 - 300))
-            rows += [((x0, y), (m, y)), ((m + 150.0, y), (x1, y))]
-        else:
-            rows.append(((x0, y), (x1, y)))
-        line += 1
-    return rows
+    """Longer rows than the bounds tests' and wider cuts (:func:`conftest.parallel_rows`)."""
+    return _parallel_rows(rng, n, min_len=600.0, gap=150.0, margin=(200.0, 300.0))
 
 
 def small_graph(seed: int) -> Graph:
