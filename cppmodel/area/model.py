@@ -132,7 +132,11 @@ class Instance:
         return (0.0, 0.0) if self.wind is None else self.wind.vector
 
     def graph(self, rows: "tuple[Row, ...] | list[Row]") -> Graph:
-        """The turning-point graph of the launch point, ``rows``, the fleet and the wind."""
+        """The turning-point graph of the launch point, ``rows``, the fleet and the wind.
+
+        Raises :class:`InputError` when two of its points coincide (:func:`distinct_points`).
+        """
+        distinct_points(self.launch, rows, self.path or self.name)
         f = self.fleet
         return build_graph(self.launch, rows, speeds_m_per_s=f.speeds_m_per_s, setup_time_min=f.setup_time_min,
                            operators=f.operators, max_flight_time_min=f.max_flight_time_min,
@@ -148,3 +152,32 @@ class Instance:
         if self.projector is not None:
             pts = self.projector.from_local(pts)
         return [[float(x), float(y)] for x, y in pts]
+
+
+APART_M = 1e-3  # turning points closer than this are one point to a reader of the routes
+
+
+def distinct_points(launch: Point, rows, where: str) -> None:
+    """Refuse a launch point on a row end, and rows that share an end, in one sentence.
+
+    A route is a list of coordinates: a point at the launch point is a landing between
+    sorties, and a pair of consecutive row ends is a row. Where two of these points
+    coincide, the checker, the mission exports and ``evaluate`` could not tell which is
+    meant, so they must lie ``APART_M`` apart. O(R) with a hash grid.
+    """
+    cells: dict[tuple[int, int], list[tuple[int, Point]]] = {}
+    pts = [(-1, tuple(launch))] + [(r, tuple(p)) for r, row in enumerate(rows) for p in (row.start, row.end)]
+    for r, p in pts:
+        cx, cy = math.floor(p[0] / APART_M), math.floor(p[1] / APART_M)
+        for dx in (-1, 0, 1):
+            for dy in (-1, 0, 1):
+                for q, pq in cells.get((cx + dx, cy + dy), ()):
+                    if q != r and math.dist(p, pq) < APART_M:
+                        at = f"[{p[0]:g}, {p[1]:g}]"
+                        if q == -1:
+                            raise InputError(f"{where}: the launch point lies on an end of row {r} ({at}); a route "
+                                             "could not tell a landing there from that row: move the launch point "
+                                             "at least 1 mm off the row ends.")
+                        raise InputError(f"{where}: rows {q} and {r} share the end {at}; every row end must be its "
+                                         "own point (join the two rows into one, or drop one if they are the same).")
+        cells.setdefault((cx, cy), []).append((r, p))

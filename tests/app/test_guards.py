@@ -95,3 +95,42 @@ def test_swap_without_endurance_is_an_error():
     d["fleet"]["battery_swap_min"] = 5.0
     with pytest.raises(InputError, match="battery_swap_min' needs max_flight_time_min"):
         parse_instance(d, "x.toml")
+
+
+def _rows_file(tmp_path, launch, rows):
+    lines = ['name = "touching"', f"launch = {list(launch)}", "[fleet]", "uavs = 2", "speed_m_per_s = 12.5"]
+    for a, b in rows:
+        lines += ["[[rows]]", f"start = {list(a)}", f"end = {list(b)}"]
+    path = tmp_path / "touching.toml"
+    path.write_text("\n".join(lines) + "\n")
+    return path
+
+
+@pytest.mark.parametrize("launch, rows, phrase", [
+    ((0.0, 0.0), [((0.0, 0.0), (100.0, 0.0)), ((0.0, 150.0), (100.0, 150.0))], "the launch point lies on an end of row 0"),
+    ((0.0, -50.0), [((0.0, 0.0), (100.0, 0.0)), ((100.0, 0.0), (100.0, 150.0))], "rows 0 and 1 share the end"),
+    ((0.0, -50.0), [((10.0, 10.0), (100.0, 10.0)), ((10.0, 10.0), (100.0, 10.0))], "rows 0 and 1 share the end"),
+])
+def test_coinciding_turning_points_are_refused(tmp_path, launch, rows, phrase):
+    """A launch point on a row end (a landing or the row?), rows sharing an end or given twice:
+    one sentence, exit 2, for every command that reads routes; 1 cm apart, the plan is valid."""
+    path = _rows_file(tmp_path, launch, rows)
+    for method in ("auto", "fast", "serpentine"):
+        assert_one_line_error(cli("solve", path, "--method", method), phrase)
+    moved = _rows_file(tmp_path, (launch[0] - 0.01, launch[1]), [(a, (b[0] + 0.01 * i, b[1])) for i, (a, b)
+                                                                  in enumerate(rows)])
+    if "launch" in phrase:
+        assert cli("solve", moved).returncode == 0
+
+
+def test_a_launch_point_on_the_area_edge_at_a_row_end(tmp_path):
+    """The launch on the boundary where a row ends (the helper's case): refused in one sentence."""
+    d = instance_dict(launch=[100.0, 160.0], area={"polygon": [[100, 100], [1100, 100], [1100, 700], [100, 700]]},
+                      sensor={"footprint_m": 150.0, "overlap": 0.2})
+    from cppmodel.area.geometry import generate_rows
+    inst = parse_instance(d, "edge.toml")
+    rows = generate_rows(inst).rows
+    assert any(min(abs(r.start[0] - 100.0) + abs(r.start[1] - 160.0), abs(r.end[0] - 100.0) + abs(r.end[1] - 160.0))
+               < 1e-9 for r in rows), "the sweep should end a row at the launch point"
+    with pytest.raises(InputError, match="the launch point lies on an end of row"):
+        inst.graph(rows)
