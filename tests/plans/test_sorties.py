@@ -65,11 +65,27 @@ def test_export_writes_one_mission_per_sortie(tmp_path):
     assert len(files) == len(d["uavs"][0]["sorties"]) and all("_sortie" in f for f in files)
 
 
-def test_a_row_no_battery_can_fly_is_named(tmp_path):
-    """A row longer than one sortie: exit 1, the row named."""
-    path = sortie_instance(tmp_path, max_flight=3.0)
-    proc = cli("solve", path, "--method", "exact")
-    assert proc.returncode == 1 and "row " in proc.stdout and "no sortie can fly it" in proc.stdout
+@pytest.mark.parametrize("method", ["auto", "exact", "fast", "serpentine", "gd", "priority-exact"])
+def test_a_row_no_battery_can_fly_is_named(tmp_path, method):
+    """A row longer than one sortie: exit 1, status infeasible, the row named, whatever the method."""
+    path = sortie_instance(tmp_path, max_flight=4.4)
+    if method == "priority-exact":
+        path.write_text(path.read_text() + '[[targets]]\nname = "t"\nposition = [800.0, 100.0]\npriority = 1\n')
+    d, proc = cli_json("solve", path, "--method", method)
+    assert proc.returncode == 1 and d["status"] == "infeasible"
+    # row r alone: launch -> start -> end -> launch, |start| + 1500 + |end| metres at 750 m/min: 4.33 min for
+    # row 0 (flyable), 4.52 ... 5.56 min for rows 1 ... 5
+    assert "row 5 alone needs 5.56 min" in d["message"] and "5 rows are too far: 1, 2, 3, 4, 5" in d["message"]
+    assert "no sortie can fly it" in d["message"]
+
+
+def test_a_row_one_battery_cannot_fly_without_swaps_is_named(tmp_path):
+    """The same without battery_swap_min: infeasible, the row named, no mention of sorties."""
+    path = sortie_instance(tmp_path, max_flight=4.4)
+    path.write_text(path.read_text().replace("battery_swap_min = 3.0\n", ""))
+    d, proc = cli_json("solve", path, "--method", "fast")
+    assert proc.returncode == 1 and d["status"] == "infeasible"
+    assert "alone needs" in d["message"] and "sortie" not in d["message"]
 
 
 def test_cut_sorties_is_optimal_for_its_order():
