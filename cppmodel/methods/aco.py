@@ -75,6 +75,16 @@ def _heuristic(graph: Graph) -> np.ndarray:
     return 1.0 / (transit + 0.01 * float(t.mean()) + 1e-12)
 
 
+def _scaled(log_w: np.ndarray) -> np.ndarray:
+    """``exp(log_w)`` with each row divided by its largest entry: the same draws as the raw
+    weights, without overflow for large ``alpha``/``beta`` (a row of no finite weight is all ones)."""
+    top = np.max(log_w, axis=1, keepdims=True)
+    top = np.where(np.isfinite(top), top, 0.0)
+    w = np.exp(np.nan_to_num(log_w - top, nan=-np.inf, posinf=0.0))
+    w[~(w.max(axis=1) > 0)] = 1.0
+    return w
+
+
 def _construct(w: np.ndarray, free: np.ndarray, ants: int, q0: float,
                rng: np.random.Generator) -> np.ndarray:
     """Giants (ants, len(free)) drawn from the weights ``w = tau^alpha eta^beta``."""
@@ -86,6 +96,8 @@ def _construct(w: np.ndarray, free: np.ndarray, ants: int, q0: float,
     out = np.empty((ants, len(free)), dtype=int)
     for p in range(len(free)):
         wp = w[cur] * allowed
+        none = ~(wp.sum(axis=1) > 0)  # every allowed weight underflowed: draw among them evenly
+        wp[none] = allowed[none]
         cum = np.cumsum(wp, axis=1)
         u = rng.random(ants) * cum[:, -1]
         pick = np.minimum((cum <= u[:, None]).sum(axis=1), n_or - 1)
@@ -149,14 +161,14 @@ def solve_aco(graph: Graph, *, instance: str = "", prio: PriorityRows | None = N
     hf, he, hu = (np.stack([h[i] for h in heads]) for i in range(3))
     targets = set(prio.rows) if prio is not None else set()
     free = np.array([r for r in range(R) if r not in targets], dtype=int)
-    eta_b = _heuristic(graph) ** p.beta
+    log_eta_b = p.beta * np.log(_heuristic(graph))
     tau = np.ones((2 * R + 1, 2 * R))
     tau_own = np.ones((owners.shape[1], M))
     best = (np.inf, None, None)
     evaluations, it = 0, 0
     for it in range(1, clock.iterations(p.iterations) + 1):
-        giants = _construct(tau ** p.alpha * eta_b, free, p.ants, p.q0, rng)
-        weight = np.prod(tau_own[np.arange(owners.shape[1]), owners] ** p.alpha, axis=1)
+        giants = _construct(_scaled(p.alpha * np.log(tau) + log_eta_b), free, p.ants, p.q0, rng)
+        weight = _scaled(p.alpha * np.log(tau_own[np.arange(owners.shape[1]), owners]).sum(axis=1)[None, :])[0]
         pick = rng.choice(len(owners), size=p.ants, p=weight / weight.sum())
         z = split_makespans(piece_costs(graph, giants, hf[pick], he[pick], hu[pick]))
         evaluations += p.ants

@@ -264,3 +264,13 @@ def test_heuristic_plans_report_the_proven_bound(method):
     assert r.plan.status == "feasible"
     assert r.plan.bound_min == pytest.approx(best)
     assert r.plan.gap == pytest.approx((r.plan.makespan_min - best) / r.plan.makespan_min, abs=1e-12)
+
+
+@pytest.mark.parametrize("alpha, beta", [(1.0, 200.0), (1.0, 1e6), (1e300, 3.0), (0.0, 0.0)])
+def test_aco_extreme_weights_still_give_valid_plans(alpha, beta):
+    """tau^alpha eta^beta over- or underflows for large exponents: the draws work on scaled logs, so
+    every ant still builds a whole plan (beta = 200 once flew row 0 eight times)."""
+    g = random_graph(3, 7, 2, 1)
+    plan = check_plan(solve_aco(g, seed=1, params=AcoParams(alpha=alpha, beta=beta, ants=8, iterations=5)), g)
+    assert plan.status == "feasible"
+    assert plan.makespan_min >= solve_exact(g).makespan_min - 1e-9
