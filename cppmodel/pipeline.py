@@ -127,6 +127,11 @@ def _checked(plan: Plan, m: Method, graph: Graph, prio) -> Plan:
         raise PlanError(f"plan from method '{plan.method}' failed the checker: " + "; ".join(problems))
     if plan.has_routes and prio is not None:
         bad = targets_first_ok(plan, prio)
+        if bad and m.kind == "milp":  # a model without eqs 10-11's rule (e.g. --model coverage): say so
+            return no_plan(instance=plan.instance, method=plan.method, status="no_solution",
+                           bound_min=None, solve_seconds=plan.solve_seconds, solver=plan.solver,
+                           stats=plan.stats, message="the model's solution breaks targets-first ("
+                           + "; ".join(bad) + "); use a model that keeps it, e.g. --model priority_rows")
         if bad:
             raise PlanError(f"plan from method '{plan.method}' breaks targets-first: " + "; ".join(bad))
     return plan

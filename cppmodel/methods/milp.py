@@ -84,7 +84,7 @@ def load_model(name_or_path: str = "coverage"):
             mod = importlib.import_module(f"cppmodel.models.{name_or_path}")
         except ModuleNotFoundError:
             raise InputError(f"model {name_or_path!r} is neither a file ending in .py nor a model in models/ "
-                             f"(coverage, priority).") from None
+                             f"(coverage, coverage_rows, priority, priority_rows).") from None
     if not hasattr(mod, "model"):
         raise InputError(f"{name_or_path}: the model file defines no module-level 'model'.")
     return mod.model
@@ -191,6 +191,10 @@ def solve_milp(graph: Graph, solver: SolverConfig, *, instance: str = "", model:
     check_solver(solver)
     am = load_model(model)
     fam = family(am)
+    if fam == "arcs" and not hasattr(am, "X"):
+        raise InputError(f"model {model!r} has no route variables: {method} takes X[i, j, k] (eqs 3-9, "
+                         "models/coverage.py) or the row models' x and z (coverage_rows, priority_rows); "
+                         "models/priority.py is eqs 10-11 over regions, without routes.")
     t0 = time.perf_counter()
     inst = _instance(am, model_data(am, graph, prio, instance=instance, model=model), model)
     build = time.perf_counter() - t0

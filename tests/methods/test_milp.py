@@ -295,3 +295,34 @@ def test_warm_start_and_symmetry_keys_take_true_false_or_auto(tmp_path, text, ok
         else:
             with pytest.raises(InputError, match=rf"'milp\.{key}' must be true, false or \"auto\""):
                 registry.load_config(p)
+
+
+def test_a_model_without_routes_is_refused():
+    """models/priority.py (eqs 10-11 over regions) has no X: one sentence, exit 2, not a traceback."""
+    proc = cli("solve", "instances/jinghong.toml", "--method", "milp", "--model", "priority")
+    assert proc.returncode == 2 and "has no route variables" in proc.stderr and "Traceback" not in proc.stderr
+
+
+def test_a_model_breaking_targets_first_is_no_solution():
+    """milp-priority with a model that lacks eqs 10-11's rule: the plan it returns (here the coverage
+    optimum, which flies Jinghong's target row late) is reported as no_solution, not a crash."""
+    from cppmodel import pipeline
+    from cppmodel.methods import registry
+    from cppmodel.plans.targets import priority_rows, targets_first_ok
+
+    inst = load_instance("instances/jinghong.toml")
+    sw = pipeline.generate_rows(inst)
+    graph = inst.graph(sw.rows)
+    prio = priority_rows(inst, sw.rows, "paper", None)
+    from cppmodel.plans.plan import make_plan
+
+    seqs = [list(zip(u.rows, u.reversed)) for u in solve_exact(graph).uavs]
+    t = prio.rows[0]
+    k = next(k for k, s in enumerate(seqs) if t in dict(s))
+    seqs[k] = [x for x in seqs[k] if x[0] != t] + [(t, not prio.reversed[0])]  # last, and from the wrong end
+    plan = make_plan(graph, seqs, instance="Jinghong", method="milp-priority", status="optimal")  # a valid plan whose target row is not flown first
+    assert not plan_problems(plan, graph) and targets_first_ok(plan, prio)
+    out = pipeline._checked(plan.with_(method="milp-priority"), registry.get("milp-priority"), graph, prio)
+    assert out.status == "no_solution" and "breaks targets-first" in out.message and not out.has_routes
+    with pytest.raises(Exception, match="breaks targets-first"):  # one of our own methods: a bug, said loudly
+        pipeline._checked(plan.with_(method="exact"), registry.get("priority-exact"), graph, prio)
