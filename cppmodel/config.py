@@ -28,6 +28,7 @@ to its method, which builds its typed parameters from it. It imports no method.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -98,10 +99,13 @@ def parse_config(data: dict, path: str = "<config>", sections: tuple[str, ...] =
     opts = s.get("options", {})
     if not isinstance(opts, dict):
         raise s.fail("options", "must be a table of solver options")
+    for k, v in opts.items():
+        if not isinstance(v, (bool, int, float, str)) or (isinstance(v, float) and not math.isfinite(v)):
+            raise s.fail(f"options.{k}", f"must be a number, a string or true/false, got {v!r}")
     gap = s.number("mip_gap", lo=0.0, hi=1.0, hi_open=True, required=False, default=1e-6)
     solver = SolverConfig(name=name,
                           time_limit_s=s.number("time_limit_s", lo=0.0, lo_open=True, required=False, default=60.0),
-                          mip_gap=gap, threads=s.integer("threads", required=False, default=1),
+                          mip_gap=gap, threads=s.integer("threads", required=False, default=1, hi=1024),
                           options=dict(opts), tee=s.boolean("tee"))
     pr = t.sub("priority") or Table({}, path, "priority.", "config key")
     pr.only(("target_rule", "max_targets_per_uav"))

@@ -119,9 +119,9 @@ class Table:
             raise self.fail(key, f"must be {'<' if hi_open else '<='} {hi:g}, got {v:g}")
         return v
 
-    def integer(self, key: str, *, lo: int | None = 1, required: bool = True,
+    def integer(self, key: str, *, lo: int | None = 1, hi: int | None = None, required: bool = True,
                 default: int | None = None) -> int | None:
-        """An integer, at least ``lo``."""
+        """An integer, at least ``lo`` (and at most ``hi``)."""
         v = self._value(key, required, _NO)
         if v is _NO:
             return default
@@ -129,6 +129,8 @@ class Table:
             raise self.fail(key, f"must be an integer, got {v!r}")
         if lo is not None and v < lo:
             raise self.fail(key, f"must be an integer >= {lo}, got {v}")
+        if hi is not None and v > hi:
+            raise self.fail(key, f"must be an integer <= {hi:,}, got {v:,}")
         return v
 
     def boolean(self, key: str, default: bool = False) -> bool:

@@ -49,8 +49,8 @@ class Fleet:
         """This fleet with another number of UAVs and/or operators."""
         m = self.uavs if uavs is None else uavs
         o = self.operators if operators is None else operators
-        if m < 1:
-            raise InputError(f"the number of UAVs must be a positive integer, got {m}.")
+        if not 1 <= m <= 10_000:
+            raise InputError(f"the number of UAVs (--uavs) must be an integer from 1 to 10,000, got {m}.")
         if o < 1:
             raise InputError(f"the number of operators must be a positive integer, got {o}.")
         speeds = self.speeds_m_per_s

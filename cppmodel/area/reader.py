@@ -28,6 +28,10 @@ from cppmodel.tables import Table, read_toml
 KEYS = {"name", "source", "synthetic", "launch", "crs", "local_crs", "area", "sensor", "fleet",
         "targets", "rows", "options", "wind"}
 FOOTPRINT_TOL = 1e-6  # relative: footprint_m and eq 1 must agree when both are given
+# Sanity ranges: beyond them a value is a typo, and the arithmetic over- or underflows
+MAX_UAVS = 10_000
+MIN_SPEED, MAX_SPEED = 0.01, 1000.0  # m/s
+MAX_FOOTPRINT_M = 1e6
 
 
 def load_instance(path: str | Path) -> Instance:
@@ -137,8 +141,11 @@ def _sensor(t: Table) -> Sensor | None:
         if altitude is None:
             raise st.fail("altitude_m", "is missing (eq 1 needs H with sensor_width_mm and focal_length_mm)")
         eq1 = altitude * a / b  # eq 1: L = H a / b
+        if not 0 < eq1 <= MAX_FOOTPRINT_M:
+            raise st.fail("sensor_width_mm", f"with focal_length_mm and altitude_m gives a footprint of {eq1:g} m "
+                                             f"by eq 1; it must lie in (0, {MAX_FOOTPRINT_M:g}] m")
     if "footprint_m" in st:
-        footprint = st.number("footprint_m", lo=0.0, lo_open=True)
+        footprint = st.number("footprint_m", lo=0.0, lo_open=True, hi=MAX_FOOTPRINT_M)
         if eq1 is not None and abs(footprint - eq1) > FOOTPRINT_TOL * eq1:
             raise st.fail("footprint_m", f"= {footprint:g} m contradicts eq 1, altitude_m * sensor_width_mm / "
                                          f"focal_length_mm = {eq1:g} m; give one or make them agree")
@@ -154,8 +161,8 @@ def _fleet(t: Table) -> Fleet:
     ft = t.sub("fleet", required=True)
     ft.only(("uavs", "operators", "setup_time_min", "speed_m_per_s", "max_flight_time_min",
              "battery_swap_min"))
-    uavs = ft.integer("uavs")
-    operators = ft.integer("operators", required=False, default=1)
+    uavs = ft.integer("uavs", hi=MAX_UAVS)
+    operators = ft.integer("operators", required=False, default=1, hi=MAX_UAVS)
     setup = ft.number("setup_time_min", lo=0.0, required=False, default=0.0)
     sv = ft.get("speed_m_per_s")
     if sv is None:
@@ -163,9 +170,9 @@ def _fleet(t: Table) -> Fleet:
     if isinstance(sv, list):
         if len(sv) != uavs:
             raise ft.fail("speed_m_per_s", f"lists {len(sv)} speeds for {uavs} UAVs; give one number or one per UAV")
-        speeds = tuple(ft.check_number(s, f"speed_m_per_s[{i}]", lo=0.0, lo_open=True) for i, s in enumerate(sv))
+        speeds = tuple(ft.check_number(s, f"speed_m_per_s[{i}]", lo=MIN_SPEED, hi=MAX_SPEED) for i, s in enumerate(sv))
     else:
-        speeds = (ft.number("speed_m_per_s", lo=0.0, lo_open=True),) * uavs
+        speeds = (ft.number("speed_m_per_s", lo=MIN_SPEED, hi=MAX_SPEED),) * uavs
     endurance = ft.number("max_flight_time_min", lo=0.0, lo_open=True, required=False)
     swap = ft.number("battery_swap_min", lo=0.0, required=False)
     if swap is not None and endurance is None:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import re
 
 import pytest
 
@@ -231,3 +232,19 @@ def test_bad_options(options, key):
     """Unknown options and option values are refused by name."""
     with pytest.raises(InputError, match=key.replace(".", r"\.")):
         make_instance(options=options)
+
+
+@pytest.mark.parametrize("patch, key", [
+    ({"fleet": {"uavs": 2, "speed_m_per_s": 1e-300}}, "fleet.speed_m_per_s"),
+    ({"fleet": {"uavs": 2, "speed_m_per_s": [12.5, 1e300]}}, "fleet.speed_m_per_s[1]"),
+    ({"fleet": {"uavs": 9223372036854775807, "speed_m_per_s": 12.5}}, "fleet.uavs"),
+    ({"fleet": {"uavs": 2, "operators": 10 ** 12, "speed_m_per_s": 12.5}}, "fleet.operators"),
+    ({"sensor": {"sensor_width_mm": 1e300, "focal_length_mm": 1e-300, "altitude_m": 1e300}},
+     "sensor.sensor_width_mm"),
+    ({"sensor": {"footprint_m": 1e300}}, "sensor.footprint_m"),
+])
+def test_absurd_numbers_are_refused_by_name(patch, key):
+    """Values that are typos (a speed of 1e-300 m/s, 9e18 UAVs, an infinite eq 1 footprint): one sentence
+    naming the key, before the arithmetic over- or underflows (it raised ZeroDivisionError, MemoryError)."""
+    with pytest.raises(InputError, match=re.escape(f"key '{key}'")):
+        parse_instance(instance_dict(**patch), "x.toml")

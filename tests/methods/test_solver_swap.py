@@ -7,12 +7,15 @@ limit too short for a proof must give ``feasible`` (or ``no_solution``), never `
 
 from __future__ import annotations
 
+import re
 import shutil
 
 import pytest
 from conftest import DATA, graph_of
 
 from cppmodel.config import Config, SolverConfig
+from cppmodel.errors import InputError
+from cppmodel.pipeline import load_config
 from cppmodel.methods.exact import solve_exact
 from cppmodel.area.reader import load_instance
 from cppmodel.methods.milp import solve_milp
@@ -48,3 +51,14 @@ def test_swapped_solver_runs_the_decomposition(name):
     ours = run(inst, "priority", Config(solver=SolverConfig(name=name))).plan
     assert ours.solver == name
     assert ours.makespan_min == pytest.approx(run(inst, "priority", Config()).plan.makespan_min, abs=1e-6)
+
+
+@pytest.mark.parametrize("text, key", [('[solver.options]\npresolve = ["on"]\n', "solver.options.presolve"),
+                                       ("[solver.options]\nx = {a = 1}\n", "solver.options.x"),
+                                       ("[solver]\nthreads = 100000\n", "solver.threads")])
+def test_solver_settings_that_no_solver_takes_are_refused(tmp_path, text, key):
+    """A list or table as a solver option (highspy raised TypeError), 100,000 threads: one sentence."""
+    cfg = tmp_path / "c.toml"
+    cfg.write_text(text)
+    with pytest.raises(InputError, match=re.escape(f"config key '{key}'")):
+        load_config(cfg)
