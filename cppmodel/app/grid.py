@@ -71,10 +71,25 @@ def _island(path: Path, i: int, t: Table) -> dict:
         if pr.get("method", "priority") not in NAMES:
             raise pr.fail("method", f"must be a method from {', '.join(NAMES)}")
         u, o = _fleet(t, f"printed[{j}]", pr.get("uavs"), pr.get("operators", 1))
+        if "routes" in pr:
+            _file(path, pr, "routes")
         printed.append({**pr.data, "uavs": u, "operators": o})
-    pi = t.get("printed_instance")
-    return {"name": t.get("name"), "instance": path.parent / t.get("instance"), "instance_key": t.get("instance"),
-            "printed_instance": path.parent / pi if pi else None, "printed": printed, "base": path.parent}
+    if not isinstance(t.get("name"), str):
+        raise t.fail("name", f"must be a string, got {t.get('name')!r}")
+    pi = _file(path, t, "printed_instance") if "printed_instance" in t else None
+    return {"name": t.get("name"), "instance": _file(path, t, "instance"), "instance_key": t.get("instance"),
+            "printed_instance": pi, "printed": printed, "base": path.parent}
+
+
+def _file(path: Path, t: Table, key: str) -> Path:
+    """The file that key names, relative to the grid file; checked before any work starts."""
+    v = t.get(key)
+    if not isinstance(v, str) or not v:
+        raise t.fail(key, f"must be a file name (a string), got {v!r}")
+    f = path.parent / v
+    if not f.is_file():
+        raise t.fail(key, f"names {v!r}: no such file ({f})")
+    return f
 
 
 def load_grid(path: str | Path) -> dict:

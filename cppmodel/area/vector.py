@@ -85,6 +85,9 @@ def features(path: str | Path, layer: str) -> tuple[list[_Feature], str | None]:
         meta, _, geoms, values = raw.read(_existing(path), layer=layer, force_2d=True)
     except Exception as exc:
         raise InputError(f"{path}: layer {layer!r} cannot be read ({_first_line(exc)}).") from None
+    if geoms is None:  # a table without geometry (a CSV, a DBF): GDAL reads it, but it has no polygons
+        raise InputError(f"{path}: layer {layer!r} has no geometry column; give a file with polygons "
+                         "(GeoJSON, KML, GeoPackage, Shapefile).")
     names = [str(f) for f in meta["fields"]]
     out = []
     for i, wkb in enumerate(geoms):

@@ -289,3 +289,11 @@ def test_bad_grid(tmp_path, extra, key):
     with pytest.raises(InputError) as exc:
         expand_grid(p, tmp_path)
     assert str(p) in str(exc.value) and f"'{key}" in str(exc.value)
+
+
+@pytest.mark.parametrize("content", [b"a,b\n1,2\n", b"\xff\xfe\x00bad"])
+def test_report_on_a_file_that_is_no_results_csv(tmp_path, content):
+    """bench report on a results.csv of other columns (KeyError before) or not text: exit 2, one sentence."""
+    (tmp_path / "results.csv").write_bytes(content)
+    with pytest.raises(InputError, match="not a campaign's results.csv"):
+        report(tmp_path)

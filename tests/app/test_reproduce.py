@@ -137,3 +137,23 @@ def test_a_killed_reproduce_resumes(tmp_path):
     ref = pd.read_csv(DATA / "reproduce_reference" / "tsz.csv")
     assert len(tsz) == len(ref) and len(list((out / "tasks").glob("*.json"))) == len(ref) >= done
     pd.testing.assert_series_equal(tsz.makespan_min, ref.makespan_min, rtol=1e-9)
+
+
+@pytest.mark.parametrize("island, key", [
+    ('instance = 5', "islands[0].instance"),
+    ('instance = "nope.toml"', "islands[0].instance"),
+    ('instance = "i.toml"\nprinted_instance = 5', "islands[0].printed_instance"),
+    ('instance = "i.toml"\n[[islands.printed]]\nexperiment = "e"\nuavs = 2\nprinted_min = 1.0\nroutes = "nope.json"',
+     "islands[0].printed[0].routes"),
+])
+def test_grid_files_are_checked_before_any_work(tmp_path, island, key):
+    """A grid naming a file by a number (TypeError before) or a file that is not there: one sentence
+    naming the key, exit 2, and nothing written."""
+    (tmp_path / "i.toml").write_text((DATA / "tiny_rows3.toml").read_text())
+    grid = tmp_path / "g.toml"
+    grid.write_text(f'methods = ["serpentine"]\nbaseline = "serpentine"\n[[fleets]]\nuavs = 2\n[[islands]]\n'
+                    f'name = "x"\n{island}\n')
+    r = subprocess.run([sys.executable, "-m", "cppmodel.app.cli", "reproduce", "--grid", str(grid), "--out",
+                        str(tmp_path / "o")], capture_output=True, text=True)
+    assert r.returncode == 2 and "Traceback" not in r.stderr and f"key '{key}'" in r.stderr, r.stderr
+    assert not (tmp_path / "o").exists()

@@ -216,3 +216,14 @@ def test_not_a_vector_file(tmp_path):
     (tmp_path / "cay.geojson").write_text("not json at all")
     with pytest.raises(InputError, match="cay.geojson: not a vector file GDAL can read"):
         file_instance(tmp_path / "cay.geojson")
+
+
+def test_a_table_without_geometry_is_one_sentence(tmp_path):
+    """A CSV is a vector source to GDAL but has no polygons: one sentence (a TypeError before)."""
+    from cppmodel.errors import InputError
+
+    (tmp_path / "x.csv").write_text("a,b\n1,2\n")
+    d = {"name": "t", "launch": [0.0, 0.0], "area": {"file": "x.csv"}, "sensor": {"footprint_m": 100.0},
+         "fleet": {"uavs": 2, "speed_m_per_s": 12.5}}
+    with pytest.raises(InputError, match="has no geometry column"):
+        make_instance(d, str(tmp_path / "i.toml"))

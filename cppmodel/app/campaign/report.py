@@ -23,7 +23,7 @@ def report(out_dir: str | Path) -> list[Path]:
     if (out / "tasks").is_dir():
         frame = assemble(out)
     elif (out / "results.csv").is_file():
-        frame = pd.read_csv(out / "results.csv")
+        frame = _read_results(out / "results.csv")
     else:
         raise InputError(f"{out}: no results.csv to report on; run 'cppmodel bench GRID.toml --out {out}' first.")
     frame = _quality(frame)
@@ -31,6 +31,20 @@ def report(out_dir: str | Path) -> list[Path]:
     paths = [lib.write_csv(out / "summary.csv", table), lib.write_text(out / "summary.md", _markdown(table))]
     fig = _figure(frame)
     return paths + ([lib.write_figure(out / "quality_vs_time.png", fig)] if fig is not None else [])
+
+
+def _read_results(path: Path) -> pd.DataFrame:
+    """A campaign's results.csv, or one sentence on why it is none (not CSV, not text, columns missing)."""
+    from cppmodel.app.campaign.task import COLUMNS
+
+    try:
+        frame = pd.read_csv(path)
+    except (UnicodeDecodeError, pd.errors.ParserError, pd.errors.EmptyDataError) as exc:
+        raise InputError(f"{path}: not a campaign's results.csv ({type(exc).__name__}).") from None
+    missing = [c for c in COLUMNS if c not in frame.columns]
+    if missing:
+        raise InputError(f"{path}: not a campaign's results.csv: the columns {', '.join(missing)} are missing.")
+    return frame
 
 
 def summarize(frame: pd.DataFrame) -> pd.DataFrame:
