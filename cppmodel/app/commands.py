@@ -84,6 +84,7 @@ def cmd_solve(args) -> int:
     inst = _load(args)
     if args.export:
         _export_preflight(args, inst, origin)
+    _names_fit(args, inst)
     progress = None if args.quiet else (lambda line: print(f"cppmodel: {line}", file=sys.stderr, flush=True))
     result = run(inst, args.method, cfg, seed=args.seed, model=args.model, time_limit_s=args.time_limit,
                  iterations=args.iterations, progress=progress)
@@ -94,6 +95,23 @@ def cmd_solve(args) -> int:
     else:
         print(summary(result))
     return 0 if result.plan.has_routes else 1
+
+
+def _names_fit(args, inst) -> None:
+    """Every file solve will write has a name the file system takes: checked before solving, so that
+    no set of outputs is left half written."""
+    from cppmodel.app.io import check_name
+
+    names = []
+    if args.out:
+        names.append(f"{Path(inst.path).stem}_{args.method}_turning_points.csv")
+    if args.export:
+        from cppmodel.app.export.mission import _stem
+
+        names.append(f"{_stem({'instance': inst.name, 'method': args.method}, None)}_uav{inst.fleet.uavs}"
+                     "_sortie999.waypoints")  # the longest a mission file's name can be
+    for name in names:
+        check_name(Path(name))
 
 
 def _export_preflight(args, inst, origin) -> None:

@@ -28,7 +28,8 @@ def write_bytes(path: str | os.PathLike[str], data: bytes) -> Path:
     """Write ``data`` to ``path`` atomically."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    check_name(path)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name[:40]}.", suffix=".tmp", dir=path.parent)
     try:
         with os.fdopen(fd, "wb") as fh:
             fh.write(data)
@@ -37,6 +38,19 @@ def write_bytes(path: str | os.PathLike[str], data: bytes) -> Path:
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
         raise
+    return path
+
+
+NAME_MAX = 255  # bytes in one file name, on every common file system
+
+
+def check_name(path: str | os.PathLike[str]) -> Path:
+    """``path`` if its file name fits the file system, else one sentence (before anything is written)."""
+    path = Path(path)
+    n = len(path.name.encode("utf-8"))
+    if n > NAME_MAX:
+        raise InputError(f"{path.name[:40]}...: this output file name has {n} bytes, more than the "
+                         f"{NAME_MAX} a file system allows; give the instance a shorter name or file name.")
     return path
 
 

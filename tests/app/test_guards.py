@@ -134,3 +134,20 @@ def test_a_launch_point_on_the_area_edge_at_a_row_end(tmp_path):
                < 1e-9 for r in rows), "the sweep should end a row at the launch point"
     with pytest.raises(InputError, match="the launch point lies on an end of row"):
         inst.graph(rows)
+
+
+def test_output_names_too_long_for_the_file_system(tmp_path):
+    """A 300-character instance name gives mission names over 255 bytes: exit 2 before solving, nothing
+    written (the JSON was written and the export failed with OSError before); a 215-character file
+    stem still fits (the temporary name no longer repeats the whole name)."""
+    text = TINY.read_text().replace('name = "tiny three rows"', f'name = "{"island " * 50}"')
+    inst = tmp_path / "long.toml"
+    inst.write_text(text)
+    out = tmp_path / "o"
+    proc = cli("solve", inst, "--out", out, "--export", "kml", "--origin", "114.5,10.4", "--altitude", "90")
+    assert_one_line_error(proc, "more than the 255 a file system allows")
+    assert not out.exists() or not any(out.iterdir())
+    stem = tmp_path / ("b" * 215 + ".toml")
+    stem.write_text(TINY.read_text())
+    assert cli("solve", stem, "--method", "serpentine", "--out", out).returncode == 0
+    assert len(list(out.glob("b*"))) == 3
