@@ -87,9 +87,9 @@ def verify_plan(d: dict) -> list[str]:
         if sha and path and Path(path).is_file() and file_sha256(path) != sha:
             return [f"its instance file {path} changed after the plan was made; solve it again"]
         graph, plan = _rebuild(d)
-    except (KeyError, TypeError, ValueError, IndexError) as exc:
+        return plan_problems(plan, graph, tol_m=TOL_M, tol_min=TOL_MIN)
+    except (KeyError, TypeError, ValueError, IndexError, ArithmeticError) as exc:
         return [f"it lacks what is needed to check it ({type(exc).__name__}: {exc}); solve the instance again"]
-    return plan_problems(plan, graph, tol_m=TOL_M, tol_min=TOL_MIN)
 
 
 def _rebuild(d: dict):
@@ -97,7 +97,16 @@ def _rebuild(d: dict):
     local = _to_local(d)
     rows = [(local([s["start"]])[0], local([s["end"]])[0]) for s in d["row_segments"]]
     uavs = d["uavs"]
-    speeds = [float(u["speed_m_per_s"]) for u in uavs]
+    speeds = [_number(u["speed_m_per_s"], "speed_m_per_s", lo=0.0) for u in uavs]
+    if isinstance(d["operators"], bool) or not isinstance(d["operators"], int) or d["operators"] < 1:
+        raise ValueError(f"operators must be a positive integer, got {d['operators']!r}")
+    if _number(d["setup_time_min"], "setup_time_min") < 0:
+        raise ValueError(f"setup_time_min must be at least 0, got {d['setup_time_min']!r}")
+    for key in ("max_flight_time_min", "battery_swap_min"):
+        if d.get(key) is not None and _number(d[key], key) < 0:
+            raise ValueError(f"{key} must be at least 0, got {d[key]!r}")
+    for c in list(d.get("wind_m_per_s") or ()) + list(d["launch"]):
+        _number(c, "wind_m_per_s and launch")
     graph = build_graph(local([d["launch"]])[0], rows, speeds_m_per_s=speeds,
                         setup_time_min=float(d["setup_time_min"]), operators=int(d["operators"]),
                         max_flight_time_min=d.get("max_flight_time_min"),
@@ -110,6 +119,15 @@ def _rebuild(d: dict):
     plan = Plan(str(d.get("instance")), str(d.get("method")), d["status"], float(d["makespan_min"]),
                 None, None, 0.0, routes)
     return graph, plan
+
+
+def _number(v, key: str, lo: float | None = None) -> float:
+    """``v`` as a finite number (above ``lo`` when given), else ValueError."""
+    if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+        raise ValueError(f"{key} must be a finite number, got {v!r}")
+    if lo is not None and v <= lo:
+        raise ValueError(f"{key} must be above {lo:g}, got {v!r}")
+    return float(v)
 
 
 def _to_local(d: dict):

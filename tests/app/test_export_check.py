@@ -86,3 +86,21 @@ def test_cli_export_of_a_solved_plan_works(cay_plan, tmp_path):
     for fmt in ("qgc", "wpl", "kml", "geojson"):
         proc = cli("export", path, "--format", fmt, "--out", tmp_path / "out")
         assert proc.returncode == 0, proc.stderr
+
+
+@pytest.mark.parametrize("key, value", [("operators", 0), ("operators", True), ("max_flight_time_min", "x"),
+                                        ("setup_time_min", -1.0), ("launch", [float("nan"), 0.0]),
+                                        ("battery_swap_min", float("inf")), ("route point", [1e308, 1e308])])
+def test_hand_edited_fleet_values_with_a_new_checksum_are_refused(cay_plan, tmp_path, key, value):
+    """Re-hashed plans with values no fleet has (0 operators divided by zero, a 1e308 point overflowed):
+    refused with the reason, like any plan that must not be flown, and nothing written."""
+    bad = copy.deepcopy(cay_plan)
+    if key == "route point":
+        next(u for u in bad["uavs"] if u["route"])["route"][1] = value
+    else:
+        bad[key] = value
+    bad = with_checksum({k: v for k, v in bad.items() if k != "plan_sha256"})
+    assert verify_plan(bad)
+    with pytest.raises(PlanRejected, match="cannot become a mission"):
+        export_plan(bad, "qgc", tmp_path)
+    assert list(tmp_path.iterdir()) == []
