@@ -77,7 +77,7 @@ def load_model(name_or_path: str = "coverage"):
         mod = importlib.util.module_from_spec(spec)
         try:
             spec.loader.exec_module(mod)
-        except Exception as exc:  # noqa: BLE001 - a user's file: report, don't crash
+        except (Exception, SystemExit) as exc:  # noqa: BLE001 - a user's file: report, don't crash (or exit 0)
             raise InputError(f"{name_or_path}: the model file does not load ({type(exc).__name__}: {exc}).") from None
     else:
         try:
@@ -154,7 +154,13 @@ def _instance(am, data: dict, model: str):
     try:
         return am.create_instance(data)
     except Exception as exc:  # noqa: BLE001 - an edited model that does not fit the data
-        raise InputError(f"model '{model}' does not accept cppmodel's data ({type(exc).__name__}: {exc}).") from None
+        cause = exc
+        while cause is not None:  # Pyomo wraps a Ctrl-C while it builds: that is no bad model
+            if isinstance(cause, KeyboardInterrupt):
+                raise KeyboardInterrupt from None
+            cause = cause.__cause__ or cause.__context__
+        first = str(exc).strip().splitlines()[0] if str(exc).strip() else ""
+        raise InputError(f"model '{model}' does not accept cppmodel's data ({type(exc).__name__}: {first}).") from None
 
 
 def _set_start(inst, graph: Graph, fam: str, solver: SolverConfig, start, cutoff: bool):

@@ -326,3 +326,11 @@ def test_a_model_breaking_targets_first_is_no_solution():
     assert out.status == "no_solution" and "breaks targets-first" in out.message and not out.has_routes
     with pytest.raises(Exception, match="breaks targets-first"):  # one of our own methods: a bug, said loudly
         pipeline._checked(plan.with_(method="exact"), registry.get("priority-exact"), graph, prio)
+
+
+def test_a_model_file_that_exits_is_an_error(tmp_path):
+    """A model file calling sys.exit(0) made solve exit 0 and print nothing: now one sentence, exit 2."""
+    model = tmp_path / "m.py"
+    model.write_text("import sys\nsys.exit(0)\n")
+    proc = cli("solve", "instances/jinghong.toml", "--method", "milp", "--model", model)
+    assert proc.returncode == 2 and "does not load (SystemExit" in proc.stderr
