@@ -150,6 +150,9 @@ def symmetry_note(inst, model: str, symmetry, section: str = "milp") -> str:
             f"interchangeable (set [{section}] symmetry = true if your edit keeps them so)")
 
 
+BUILD_RATE = 1e5  # X variables Pyomo creates per second, about 3x what was measured here (2.9 M in 95 s)
+
+
 def _instance(am, data: dict, model: str):
     try:
         return am.create_instance(data)
@@ -201,9 +204,25 @@ def solve_milp(graph: Graph, solver: SolverConfig, *, instance: str = "", model:
         raise InputError(f"model {model!r} has no route variables: {method} takes X[i, j, k] (eqs 3-9, "
                          "models/coverage.py) or the row models' x and z (coverage_rows, priority_rows); "
                          "models/priority.py is eqs 10-11 over regions, without routes.")
+    if fam == "arcs":  # eqs 3-9 as printed hold N^2 M binaries X: Pyomo builds ~1e5 a second at best
+        xs = graph.n_nodes ** 2 * graph.uavs
+        if xs / BUILD_RATE > solver.time_limit_s:
+            return no_plan(instance=instance, method=method, status="no_solution", solver=solver.name,
+                           stats={"model": model, "x_variables": xs},
+                           message=f"the model has {xs:,} variables X[i, j, k]; building them alone takes more than "
+                                   f"{xs / BUILD_RATE:.0f} s, beyond the {solver.time_limit_s:g} s time limit, so "
+                                   "nothing was built (raise --time-limit, or use --model coverage_rows or method "
+                                   "auto on this size)")
     t0 = time.perf_counter()
     inst = _instance(am, model_data(am, graph, prio, instance=instance, model=model), model)
     build = time.perf_counter() - t0
+    if build >= solver.time_limit_s:  # the limit is the whole call's: building counts
+        return no_plan(instance=instance, method=method, status="no_solution", solver=solver.name,
+                       solve_seconds=build, stats={"build_seconds": build, "model": model},
+                       message=f"building the model took {build:.1f} s, all of the {solver.time_limit_s:g} s "
+                               "time limit; nothing was solved (raise --time-limit, or use a row model or "
+                               "method auto on this size)")
+    solver = replace(solver, time_limit_s=solver.time_limit_s - build)
     sym = symmetry_note(inst, model, symmetry, method)
     solver, started, source, notes = _set_start(inst, graph, fam, solver, start, cutoff)
     notes = [sym] * bool(sym) + notes

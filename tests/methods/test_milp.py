@@ -334,3 +334,16 @@ def test_a_model_file_that_exits_is_an_error(tmp_path):
     model.write_text("import sys\nsys.exit(0)\n")
     proc = cli("solve", "instances/jinghong.toml", "--method", "milp", "--model", model)
     assert proc.returncode == 2 and "does not load (SystemExit" in proc.stderr
+
+
+def test_a_model_too_big_to_build_within_the_limit_is_not_built():
+    """The arc model's N^2 M binaries take Pyomo longer to build than a short limit: no_solution at once,
+    saying so (600 rows ran 230 s on a 30 s limit before)."""
+    import time as _time
+    from dataclasses import replace as _replace
+
+    graph = graph_of(rows_instance(random_rows(np.random.default_rng(1), 120), uavs=3, operators=2))
+    t0 = _time.perf_counter()
+    plan = solve_milp(graph, _replace(CFG, time_limit_s=1.0))
+    assert plan.status == "no_solution" and "building them alone takes" in plan.message
+    assert _time.perf_counter() - t0 < 5
