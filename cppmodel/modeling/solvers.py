@@ -14,8 +14,10 @@ incumbent). Incumbent, bound and gap are always reported where the solver gives 
 
 from __future__ import annotations
 
+import contextlib
 import logging
 import math
+import sys
 import time
 from dataclasses import dataclass
 
@@ -91,9 +93,25 @@ def _gap(obj, bound):
 def solve(m, cfg: SolverConfig, *, warm_start: bool = False) -> SolveResult:
     """Solve the concrete model ``m`` (variables are loaded when there is an incumbent)."""
     check_solver(cfg)
-    if cfg.name == "highs":
-        return _solve_highs(m, cfg, warm_start)
-    return _solve_legacy(m, cfg)
+    with _logs_to_stderr():
+        if cfg.name == "highs":
+            return _solve_highs(m, cfg, warm_start)
+        return _solve_legacy(m, cfg)
+
+
+@contextlib.contextmanager
+def _logs_to_stderr():
+    """Pyomo logs (and solvers' tee output) to stdout; stdout is the CLI's, for the plan or its JSON
+    alone, so both go to stderr while a solver runs."""
+    handlers = [h for h in logging.getLogger("pyomo").handlers if isinstance(h, logging.StreamHandler)]
+    old = [h.setStream(sys.stderr) for h in handlers]
+    try:
+        with contextlib.redirect_stdout(sys.stderr):
+            yield
+    finally:
+        for h, stream in zip(handlers, old):
+            if stream is not None:  # None: it wrote to stderr already
+                h.setStream(stream)
 
 
 def _solve_highs(m, cfg: SolverConfig, warm_start: bool) -> SolveResult:
