@@ -297,3 +297,10 @@ def test_report_on_a_file_that_is_no_results_csv(tmp_path, content):
     (tmp_path / "results.csv").write_bytes(content)
     with pytest.raises(InputError, match="not a campaign's results.csv"):
         report(tmp_path)
+
+
+@pytest.mark.parametrize("key, value", [("aspect", 1e300), ("vertices", 10 ** 9), ("footprint_m", 1e-300)])
+def test_family_parameters_that_would_hang_or_overflow_are_refused(key, value):
+    """aspect = 1e300 divided by zero, a billion vertices hung: refused by name before any instance."""
+    with pytest.raises(ValueError, match=key):
+        ConvexFamily(**{key: value})

@@ -32,12 +32,15 @@ class ConvexFamily:
     setup_time_min: float = 2.0
 
     def __post_init__(self) -> None:
-        for name, ok in (("vertices", self.vertices >= 3), ("aspect", self.aspect >= 1),
-                         ("footprint_m", self.footprint_m > 0), ("overlap", 0 <= self.overlap < 1),
-                         ("targets", self.targets >= 0), ("speed_m_per_s", self.speed_m_per_s > 0),
-                         ("setup_time_min", self.setup_time_min >= 0)):
+        for name, ok in (("vertices", 3 <= self.vertices <= 10_000), ("aspect", 1 <= self.aspect <= 1e3),
+                         ("footprint_m", 0.1 <= self.footprint_m <= 1e6), ("overlap", 0 <= self.overlap < 1),
+                         ("targets", 0 <= self.targets <= 10_000),
+                         ("speed_m_per_s", 0.01 <= self.speed_m_per_s <= 1000),
+                         ("setup_time_min", 0 <= self.setup_time_min <= 1e4)):
             if not ok:
-                raise ValueError(name, "is out of range (see cppmodel.app.campaign.families.ConvexFamily)")
+                raise ValueError(name, "is out of range: vertices 3-10,000, aspect 1-1,000, footprint_m "
+                                       "0.1-1e6, overlap in [0, 1), targets 0-10,000, speed_m_per_s 0.01-1000, "
+                                       "setup_time_min 0-10,000")
 
     def instance(self, name: str, size: int, seed: int) -> str:
         """The instance file's text; the same arguments give the same bytes on any machine."""
