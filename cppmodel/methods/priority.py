@@ -63,6 +63,12 @@ class DecompositionParams:
     solver_max_rows: int = param(30, "up to this many rows the Pyomo model models/priority.py picks the regions "
                                      "(configured solver); beyond, the exact DP over cut points (same optimum)")
 
+    def __post_init__(self) -> None:
+        if not 0 <= self.max_rows <= 18:  # Held-Karp holds 2^R R times per region: 18 rows is ~5 M
+            raise ValueError("max_rows", "must lie in 0-18 (Held-Karp's table grows as 2^R R)")
+        if self.solver_max_rows < 0:
+            raise ValueError("solver_max_rows", "must be at least 0")
+
 
 def decomposition_data(graph: Graph, prio: PriorityRows | None, max_rows: int = 14,
                        uavs: list[int] | None = None, z: float | None = None) -> tuple[dict, dict]:

@@ -101,13 +101,13 @@ def solve(m, cfg: SolverConfig, *, warm_start: bool = False) -> SolveResult:
 
 @contextlib.contextmanager
 def _logs_to_stderr():
-    """Pyomo logs (and solvers' tee output) to stdout; stdout is the CLI's, for the plan or its JSON
-    alone, so both go to stderr while a solver runs."""
+    """Pyomo logs to stdout; stdout is the CLI's, for the plan or its JSON alone, so Pyomo's log goes
+    to stderr while a solver runs. (sys.stdout itself stays: Pyomo's TeeStream, which captures
+    the solvers' output, deadlocks when it is redirected.)"""
     handlers = [h for h in logging.getLogger("pyomo").handlers if isinstance(h, logging.StreamHandler)]
     old = [h.setStream(sys.stderr) for h in handlers]
     try:
-        with contextlib.redirect_stdout(sys.stderr):
-            yield
+        yield
     finally:
         for h, stream in zip(handlers, old):
             if stream is not None:  # None: it wrote to stderr already

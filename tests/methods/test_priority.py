@@ -209,3 +209,13 @@ def test_too_many_targets_for_the_fleet_is_infeasible():
         plan = run(inst, method, Config()).plan
         assert plan.status == "infeasible", method
         assert "targets" in plan.message
+
+
+def test_decomposition_max_rows_is_bounded():
+    """[decomposition] max_rows = 1000 built a Held-Karp table of 2^25 sets and ran past any limit."""
+    from cppmodel.methods.priority import DecompositionParams
+
+    with pytest.raises(ValueError, match="max_rows"):
+        DecompositionParams(max_rows=1000)
+    with pytest.raises(ValueError, match="max_rows"):
+        DecompositionParams(max_rows=-5)
