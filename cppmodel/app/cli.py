@@ -129,8 +129,25 @@ def _reproduce(sub) -> None:
     q.set_defaults(func=commands.cmd_reproduce)
 
 
+POINT_FLAGS = ("--launch", "--origin")  # take "X,Y", which may start with a minus sign
+
+
+def _glue_points(argv: list[str]) -> list[str]:
+    """``--origin -70.6,-33.4`` as ``--origin=-70.6,-33.4``: argparse reads an argument that starts
+    with '-' and is no plain negative number as a flag (west and south are negative)."""
+    out, i = [], 0
+    while i < len(argv):
+        if argv[i] in POINT_FLAGS and i + 1 < len(argv) and argv[i + 1].startswith("-") and "," in argv[i + 1]:
+            out.append(f"{argv[i]}={argv[i + 1]}")
+            i += 2
+            continue
+        out.append(argv[i])
+        i += 1
+    return out
+
+
 def main(argv: list[str] | None = None) -> int:
-    args = build_parser().parse_args(argv)
+    args = build_parser().parse_args(_glue_points(sys.argv[1:] if argv is None else list(argv)))
     try:
         return args.func(args)
     except InputError as exc:

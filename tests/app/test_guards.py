@@ -151,3 +151,15 @@ def test_output_names_too_long_for_the_file_system(tmp_path):
     stem.write_text(TINY.read_text())
     assert cli("solve", stem, "--method", "serpentine", "--out", out).returncode == 0
     assert len(list(out.glob("b*"))) == 3
+
+
+def test_negative_coordinates_after_point_flags(tmp_path):
+    """West and south are negative: `--origin -70.6,-33.4` (argparse took it for a flag) works as
+    `--origin=-70.6,-33.4` does."""
+    from cppmodel.app.cli import _glue_points
+
+    assert _glue_points(["solve", "x", "--origin", "-70.6,-33.4", "--uavs", "3"]) == \
+        ["solve", "x", "--origin=-70.6,-33.4", "--uavs", "3"]
+    assert _glue_points(["init", "a.geojson", "--launch", "-60,-40"]) == ["init", "a.geojson", "--launch=-60,-40"]
+    proc = cli("solve", TINY, "--export", "kml", "--origin", "-70.6,-33.4", "--altitude", "90", "--out", tmp_path)
+    assert proc.returncode == 0, proc.stderr
