@@ -57,7 +57,8 @@ class Fleet:
         if len(speeds) != m:
             if len(set(speeds)) > 1:
                 raise InputError(
-                    f"the fleet lists {len(speeds)} different speeds; {m} UAVs need as many."
+                    f"--uavs {m}: the fleet lists {len(speeds)} different speeds (fleet.speed_m_per_s); "
+                    f"{m} UAVs need as many."
                 )
             speeds = (speeds[0],) * m
         return replace(self, uavs=m, operators=o, speeds_m_per_s=speeds)

@@ -53,8 +53,10 @@ class AcoParams:
     time_limit_s: float = param(20.0, "wall-clock safety net in seconds (reported when it stops the colony)")
 
     def __post_init__(self) -> None:
-        if self.ants < 1 or self.iterations < 1:
-            raise ValueError("ants" if self.ants < 1 else "iterations", "must be at least 1")
+        if not 1 <= self.ants <= 100_000:  # each ant holds a row of 2R flags and a giant of R rows
+            raise ValueError("ants", "must lie in 1-100,000")
+        if self.iterations < 1:
+            raise ValueError("iterations", "must be at least 1")
         for name in ("alpha", "beta"):
             if getattr(self, name) < 0:
                 raise ValueError(name, "must be at least 0")
