@@ -304,3 +304,14 @@ def test_family_parameters_that_would_hang_or_overflow_are_refused(key, value):
     """aspect = 1e300 divided by zero, a billion vertices hung: refused by name before any instance."""
     with pytest.raises(ValueError, match=key):
         ConvexFamily(**{key: value})
+
+
+def test_a_bad_family_writes_no_instance(tmp_path):
+    """Two families of one name: refused before the first family's instances are written."""
+    from cppmodel.app.campaign.grid import _families
+    from cppmodel.tables import Table
+
+    g = Table({"families": [{"name": "cv", "sizes": [3]}, {"name": "cv", "sizes": [3]}]}, "g.toml")
+    with pytest.raises(InputError, match="distinct name"):
+        _families(g, tmp_path)
+    assert not (tmp_path / "instances").exists()

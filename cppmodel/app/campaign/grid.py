@@ -112,7 +112,7 @@ def _merge(a: dict, b: dict) -> dict:
 def _families(g, out_dir: str | Path | None) -> list[dict]:
     """Write every ``[[families]]`` instance into ``out_dir/instances/``; return them as islands."""
     lib = library()
-    islands, names = [], set()
+    islands, names, todo = [], set(), []
     for f in g.tables("families", " with name, generator, sizes and seeds"):
         name = f.string("name", "")
         if name in names or not name.replace("-", "").replace("_", "").isalnum():
@@ -127,6 +127,8 @@ def _families(g, out_dir: str | Path | None) -> list[dict]:
                         f.path, f.prefix).dataclass(gen)
         if out_dir is None:
             raise f.fail("name", "generates instances, which need a campaign folder (--out DIR)")
+        todo.append((name, fam, sizes, seeds))
+    for name, fam, sizes, seeds in todo:  # every family checked first: a bad one writes nothing
         for size in sizes:
             for seed in seeds:
                 stem = f"{name}-r{size:02d}-s{seed}"
