@@ -23,6 +23,8 @@ _NO = object()
 def read_toml(path: str | Path, what: str = "instance") -> dict:
     """Read a TOML file or raise one clear :class:`InputError`."""
     p = Path(path)
+    if p.is_dir():
+        raise InputError(f"{path}: is a folder; a TOML {what} file is expected.")
     if not p.is_file():
         raise InputError(f"{path}: no such {what} file.")
     try:

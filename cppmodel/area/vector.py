@@ -69,6 +69,8 @@ def layers(path: str | Path) -> list[tuple[str, str]]:
 
 
 def _existing(path: str | Path) -> str:
+    if Path(path).is_dir():
+        raise InputError(f"{path}: is a folder; an area file (GeoJSON, KML, GeoPackage, Shapefile) is expected.")
     if not Path(path).is_file():
         raise InputError(f"{path}: no such area file.")
     return str(path)

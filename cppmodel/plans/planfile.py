@@ -29,6 +29,8 @@ TOL_M, TOL_MIN = 0.01, 1e-5  # a written plan's coordinates and times are rounde
 def read_plan(path: str | Path) -> dict:
     """Read a plan JSON file (routes checked for shape), or raise one clear InputError."""
     p = Path(path)
+    if p.is_dir():
+        raise InputError(f"{path}: is a folder; a plan JSON file is expected.")
     if not p.is_file():
         raise InputError(f"{path}: no such plan file.")
     try:

@@ -163,3 +163,13 @@ def test_negative_coordinates_after_point_flags(tmp_path):
     assert _glue_points(["init", "a.geojson", "--launch", "-60,-40"]) == ["init", "a.geojson", "--launch=-60,-40"]
     proc = cli("solve", TINY, "--export", "kml", "--origin", "-70.6,-33.4", "--altitude", "90", "--out", tmp_path)
     assert proc.returncode == 0, proc.stderr
+
+
+@pytest.mark.parametrize("args, phrase", [
+    (["solve", DATA], "is a folder; a TOML instance file is expected"),
+    (["solve", TINY, "--config", DATA], "is a folder; a TOML config file is expected"),
+    (["evaluate", TINY, DATA], "is a folder; a plan JSON file is expected"),
+])
+def test_a_folder_given_as_a_file_is_said_to_be_one(args, phrase):
+    """A folder where a file belongs was reported as 'no such file': it exists, so say what it is."""
+    assert_one_line_error(cli(*args), phrase)
