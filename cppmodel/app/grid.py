@@ -10,6 +10,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from cppmodel.errors import InputError
+from cppmodel.methods import registry
 from cppmodel.methods.registry import NAMES
 from cppmodel.tables import Table, read_toml
 
@@ -77,6 +78,14 @@ def _island(path: Path, i: int, t: Table) -> dict:
     if not isinstance(t.get("name"), str):
         raise t.fail("name", f"must be a string, got {t.get('name')!r}")
     pi = _file(path, t, "printed_instance") if "printed_instance" in t else None
+    needy = [pr["experiment"] for pr in printed if registry.get(pr.get("method", "priority")).needs_targets]
+    if needy:  # checked now, not after the other runs have written their files
+        from cppmodel.area.reader import load_instance
+
+        for key, f in (("instance", path.parent / t.get("instance")), ("printed_instance", pi)):
+            if f is not None and not load_instance(f).targets:
+                raise t.fail(key, f"has no [[targets]], which the printed experiment {needy[0]!r} needs "
+                                  "(its method, priority by default, searches targets first)")
     return {"name": t.get("name"), "instance": _file(path, t, "instance"), "instance_key": t.get("instance"),
             "printed_instance": pi, "printed": printed, "base": path.parent}
 

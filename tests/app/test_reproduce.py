@@ -157,3 +157,17 @@ def test_grid_files_are_checked_before_any_work(tmp_path, island, key):
                         str(tmp_path / "o")], capture_output=True, text=True)
     assert r.returncode == 2 and "Traceback" not in r.stderr and f"key '{key}'" in r.stderr, r.stderr
     assert not (tmp_path / "o").exists()
+
+
+def test_a_printed_experiment_needing_targets_is_checked_first(tmp_path):
+    """A printed entry (method priority by default) on an instance without targets: exit 2 before any
+    run, nothing written (it stopped the run after the other tasks had written)."""
+    (tmp_path / "i.toml").write_text((DATA / "tiny_rows3.toml").read_text())
+    grid = tmp_path / "g.toml"
+    grid.write_text('methods = ["serpentine"]\nbaseline = "serpentine"\n[[fleets]]\nuavs = 2\n[[islands]]\n'
+                    'name = "x"\ninstance = "i.toml"\n[[islands.printed]]\nexperiment = "e"\nuavs = 2\n'
+                    'printed_min = 1.0\n')
+    r = subprocess.run([sys.executable, "-m", "cppmodel.app.cli", "reproduce", "--grid", str(grid), "--out",
+                        str(tmp_path / "o")], capture_output=True, text=True)
+    assert r.returncode == 2 and "has no [[targets]]" in r.stderr, r.stderr
+    assert not (tmp_path / "o").exists()
