@@ -72,6 +72,14 @@ def cmd_solve(args) -> int:
 
     cfg = load_config(args.config).with_solver_name(args.solver)
     origin = _origin(args.origin)  # flags first: fail before solving
+    if args.model is not None:
+        from dataclasses import fields
+
+        if "model" not in {f.name for f in fields(registry.get(args.method).params)}:
+            raise InputError(f"--model is a Pyomo model file for the MILP methods (milp, milp-priority); "
+                             f"method {args.method} takes none.")
+    if args.out is not None and not str(args.out).strip():
+        raise InputError("--out needs a folder name, got an empty one.")
     _positive_flags(args, "time_limit", "iterations", "altitude")
     if args.out:
         from cppmodel.app.io import check_output_dir

@@ -173,3 +173,12 @@ def test_negative_coordinates_after_point_flags(tmp_path):
 def test_a_folder_given_as_a_file_is_said_to_be_one(args, phrase):
     """A folder where a file belongs was reported as 'no such file': it exists, so say what it is."""
     assert_one_line_error(cli(*args), phrase)
+
+
+@pytest.mark.parametrize("args, phrase", [
+    (["solve", TINY, "--method", "fast", "--model", "coverage"], "--model is a Pyomo model file for the MILP"),
+    (["solve", TINY, "--out", ""], "--out needs a folder name"),
+])
+def test_flags_that_would_be_ignored_are_refused(args, phrase):
+    """--model with a method that takes no model file, --out '': they were silently ignored."""
+    assert_one_line_error(cli(*args), phrase)
