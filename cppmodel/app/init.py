@@ -182,7 +182,7 @@ def add_init_parser(subparsers) -> None:
     p.add_argument("--operators", type=int, default=DEFAULTS["operators"], help="O, operators")
     p.add_argument("--setup", type=float, default=DEFAULTS["setup_time_min"], help="t_s, minutes per UAV")
     p.add_argument("--speed", type=float, default=DEFAULTS["speed_m_per_s"], help="airspeed, m/s")
-    p.add_argument("--footprint", type=float, default=DEFAULTS["footprint_m"], help="L, metres imaged across a row")
+    p.add_argument("--footprint", type=float, help=f"L, metres imaged across a row (default {DEFAULTS['footprint_m']:g})")
     p.add_argument("--overlap", type=float, default=DEFAULTS["overlap"], help="c, side overlap in [0, 1)")
     p.add_argument("--altitude", type=float, default=DEFAULTS["altitude_m"], help="H, flight altitude in metres")
     p.add_argument("--sensor-width", type=float, help="a, sensor width in mm (with --focal-length: eq 1)")
@@ -192,6 +192,26 @@ def add_init_parser(subparsers) -> None:
 
 def _index_or_name(v: str | None) -> str | int | None:
     return int(v) if v is not None and v.isdigit() else v
+
+
+def _check_flags(args) -> None:
+    """The numeric flags in the instance file's ranges, each named (not the file that would be written)."""
+    # flag, value, lowest, whether the lowest itself is allowed, highest (exclusive for --overlap), integer
+    for flag, v, lo, lo_ok, hi, whole in (
+            ("--uavs", args.uavs, 1, True, 10_000, True), ("--operators", args.operators, 1, True, 10_000, True),
+            ("--setup", args.setup, 0.0, True, None, False), ("--speed", args.speed, 0.01, True, 1000.0, False),
+            ("--footprint", args.footprint, 0.0, False, 1e6, False), ("--overlap", args.overlap, 0.0, True, 1.0, False),
+            ("--altitude", args.altitude, 0.0, False, None, False),
+            ("--sensor-width", args.sensor_width, 0.0, False, None, False),
+            ("--focal-length", args.focal_length, 0.0, False, None, False)):
+        if v is None:
+            continue
+        above = v >= lo if lo_ok else v > lo
+        below = hi is None or (v < hi if flag == "--overlap" else v <= hi)
+        if not (math.isfinite(v) and above and below):
+            low = f"{'at least' if lo_ok else 'above'} {lo:g}"
+            rng = low if hi is None else ("in [0, 1)" if flag == "--overlap" else f"from {lo:g} to {hi:,g}")
+            raise InputError(f"{flag} must be {'an integer' if whole else 'a number'} {rng}, got {v:g}.")
 
 
 def cmd_init(args) -> int:
@@ -207,7 +227,14 @@ def cmd_init(args) -> int:
     check_output_file(out, "--output")
     if (args.sensor_width is None) != (args.focal_length is None):
         raise InputError("--sensor-width and --focal-length go together (eq 1: L = H a / b); give both or neither.")
-    sensor = {"footprint_m": args.footprint, "overlap": args.overlap, "altitude_m": args.altitude,
+    _check_flags(args)
+    if args.footprint is not None and args.sensor_width is not None:
+        eq1 = args.altitude * args.sensor_width / args.focal_length
+        if abs(args.footprint - eq1) > 1e-6 * eq1:
+            raise InputError(f"--footprint {args.footprint:g} contradicts eq 1, --altitude * --sensor-width / "
+                             f"--focal-length = {eq1:g} m; give one or make them agree.")
+    footprint = DEFAULTS["footprint_m"] if args.footprint is None else args.footprint
+    sensor = {"footprint_m": footprint, "overlap": args.overlap, "altitude_m": args.altitude,
               "sensor_width_mm": args.sensor_width, "focal_length_mm": args.focal_length}
     fleet = {"uavs": args.uavs, "operators": args.operators, "setup_time_min": args.setup,
              "speed_m_per_s": args.speed}

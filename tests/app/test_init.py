@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import re
 import tomllib
 
 import pytest
@@ -107,3 +108,28 @@ def test_bad_launch_is_one_sentence(tmp_path, launch):
     with pytest.raises(InputError, match="--launch must be LON,LAT"):
         init(GEO / "sand_cay.geojson", "--launch", launch, "-o", tmp_path / "x.toml")
     assert not (tmp_path / "x.toml").exists()
+
+
+@pytest.mark.parametrize("flags, phrase", [
+    (["--uavs", "0"], "--uavs must be an integer from 1 to 10,000, got 0"),
+    (["--speed", "0"], "--speed must be a number from 0.01"),
+    (["--overlap", "1"], "--overlap must be a number in [0, 1)"),
+    (["--altitude", "-5"], "--altitude must be a number above 0"),
+    (["--footprint", "100", "--sensor-width", "13.2", "--focal-length", "8.8", "--altitude", "100"],
+     "--footprint 100 contradicts eq 1"),
+])
+def test_flags_are_checked_by_name(tmp_path, flags, phrase):
+    """A bad flag is named (the message named the file init would have written), and nothing is written;
+    a --footprint against the camera's eq 1 is refused (it was dropped)."""
+    out = tmp_path / "x.toml"
+    with pytest.raises(InputError, match=re.escape(phrase)):
+        init(GEO / "sand_cay.geojson", "--launch", "114.4755,10.368", "-o", out, *flags)
+    assert not out.exists()
+
+
+def test_a_footprint_that_agrees_with_eq1_is_kept(tmp_path):
+    """--footprint 150 with the camera that gives 150 m by eq 1: accepted."""
+    args = ["--footprint", "150", "--sensor-width", "13.2", "--focal-length", "8.8", "--altitude", "100"]
+    out = tmp_path / "x.toml"
+    assert init(GEO / "sand_cay.geojson", "--launch", "114.4755,10.368", "-o", out, *args) == 0
+    assert load_instance(out).sensor.footprint_m == pytest.approx(150.0)
