@@ -88,7 +88,8 @@ def cmd_solve(args) -> int:
     if registry.get(args.method).uses_solver or args.solver or args.config:
         from cppmodel.modeling.solvers import check_solver
 
-        check_solver(cfg.solver, flag="--solver" if args.solver else "solver.name")  # before any model
+        where = "--solver" if args.solver else ("solver.name" + (f" in {args.config}" if args.config else ""))
+        check_solver(cfg.solver, flag=where)  # before any model
     inst = _load(args)
     if args.export:
         _export_preflight(args, inst, origin)

@@ -70,7 +70,7 @@ def check_solver(cfg: SolverConfig, flag: str = "solver.name") -> None:
         ok = False
     if not ok:
         raise SolverUnavailable(
-            f"solver '{cfg.name}' ({'config key ' if flag == 'solver.name' else ''}{flag}) is not available here: it is not installed or "
+            f"solver '{cfg.name}' ({'config key ' if flag.startswith('solver.name') else ''}{flag}) is not available here: it is not installed or "
             f"Pyomo does not know it; install it, or use name = \"highs\" (pip install highspy)."
         )
 

@@ -63,7 +63,7 @@ def test_solver_not_installed_from_config(method):
     inst = "tiny_square.toml"
     proc = cli("solve", DATA / inst, "--method", method, "--config", DATA / "bad_config_no_such_solver.toml")
     assert_one_line_error(proc, "no_such_solver")
-    assert "not available" in proc.stderr
+    assert "not available" in proc.stderr and "bad_config_no_such_solver.toml" in proc.stderr  # the file named
 
 
 def test_solver_not_installed_from_flag():
