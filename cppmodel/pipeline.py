@@ -11,8 +11,6 @@ from __future__ import annotations
 
 from dataclasses import dataclass, replace
 
-import numpy as np
-
 from cppmodel.area.geometry import Sweep, generate_rows
 from cppmodel.area.limits import check_dense, check_size
 from cppmodel.area.model import Instance, Row
@@ -25,6 +23,7 @@ from cppmodel.methods.base import Method, Problem
 from cppmodel.plans.checker import plan_problems
 from cppmodel.plans.plan import Plan, no_plan, relative_gap
 from cppmodel.plans.targets import priority_rows, target_reports, targets_first_ok
+from cppmodel.routing.split import unflyable_row
 
 load_config = registry.load_config
 
@@ -89,30 +88,6 @@ def run(inst: Instance, method: str, cfg: Config | None = None, *, seed: int = 0
     if plan.has_routes and inst.targets:
         plan = plan.with_(targets=target_reports(inst, sweep.rows, graph, plan, rule, sweep.footprint_m))
     return Run(inst, sweep, graph, plan, rule)
-
-
-def unflyable_row(graph: Graph) -> str | None:
-    """The sentence naming the row that no UAV can fly alone within ``max_flight_time_min``, or None.
-
-    Out from the launch point, along the row (either way), back: the least closed flight
-    through a row. Above the limit, no plan exists, sorties or not (one sortie is what one
-    battery flies).
-    """
-    lim = graph.max_flight_time_min
-    if lim is None or graph.n_rows == 0:
-        return None
-    from cppmodel.bounds.reach import row_out_and_back
-
-    fwd, rev = row_out_and_back(graph)
-    alone = np.minimum(fwd, rev).min(axis=0)
-    over = np.flatnonzero(alone > lim * (1 + 1e-12) + 1e-9)
-    if not len(over):
-        return None
-    r = int(over[np.argmax(alone[over])])
-    more = f" ({len(over)} rows are too far: {', '.join(map(str, over[:8].tolist()))}{', ...' if len(over) > 8 else ''})"
-    swaps = "; no sortie can fly it" if graph.battery_swap_min is not None else ""
-    return (f"row {r} alone needs {alone[r]:.2f} min of flight (out and back), more than max_flight_time_min = "
-            f"{lim:g}{more if len(over) > 1 else ''}{swaps}; no plan can keep the endurance limit.")
 
 
 def _checked(plan: Plan, m: Method, graph: Graph, prio) -> Plan:

@@ -20,13 +20,19 @@ Point = tuple[float, float]
 _NO = object()
 
 
-def read_toml(path: str | Path, what: str = "instance") -> dict:
-    """Read a TOML file or raise one clear :class:`InputError`."""
+def require_file(path: str | Path, what: str, expected: str) -> Path:
+    """``path`` if it is a file; else one sentence: a folder, or ``no such <what> file``."""
     p = Path(path)
     if p.is_dir():
-        raise InputError(f"{path}: is a folder; a TOML {what} file is expected.")
+        raise InputError(f"{path}: is a folder; {expected} is expected.")
     if not p.is_file():
         raise InputError(f"{path}: no such {what} file.")
+    return p
+
+
+def read_toml(path: str | Path, what: str = "instance") -> dict:
+    """Read a TOML file or raise one clear :class:`InputError`."""
+    p = require_file(path, what, f"a TOML {what} file")
     try:
         return tomllib.loads(p.read_text(encoding="utf-8"))
     except UnicodeDecodeError:

@@ -106,6 +106,11 @@ def cmd_solve(args) -> int:
     return 0 if result.plan.has_routes else 1
 
 
+def _out_stem(args, inst) -> str:
+    """The stem of solve's --out files: the instance file's and the method's names."""
+    return f"{Path(inst.path).stem}_{args.method}"
+
+
 def _names_fit(args, inst) -> None:
     """Every file solve will write has a name the file system takes: checked before solving, so that
     no set of outputs is left half written."""
@@ -113,11 +118,11 @@ def _names_fit(args, inst) -> None:
 
     names = []
     if args.out:
-        names.append(f"{Path(inst.path).stem}_{args.method}_turning_points.csv")
+        names.append(f"{_out_stem(args, inst)}_turning_points.csv")  # the longest of the --out files
     if args.export:
-        from cppmodel.app.export.mission import _stem
+        from cppmodel.app.export.mission import file_stem
 
-        names.append(f"{_stem({'instance': inst.name, 'method': args.method}, None)}_uav{inst.fleet.uavs}"
+        names.append(f"{file_stem({'instance': inst.name, 'method': args.method}, None)}_uav{inst.fleet.uavs}"
                      "_sortie999.waypoints")  # the longest a mission file's name can be
     for name in names:
         check_name(Path(name))
@@ -139,7 +144,7 @@ def _write_solve_outputs(args, inst, result, d: dict, origin) -> None:
     from cppmodel.app.report import turning_points
 
     if args.out:
-        stem = f"{Path(inst.path).stem}_{args.method}"
+        stem = _out_stem(args, inst)
         out = Path(args.out)
         write_json(out / f"{stem}.json", d)
         write_csv(out / f"{stem}_turning_points.csv", turning_points(d))

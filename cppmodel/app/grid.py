@@ -77,16 +77,17 @@ def _island(path: Path, i: int, t: Table) -> dict:
         printed.append({**pr.data, "uavs": u, "operators": o})
     if not isinstance(t.get("name"), str):
         raise t.fail("name", f"must be a string, got {t.get('name')!r}")
+    inst = _file(path, t, "instance")
     pi = _file(path, t, "printed_instance") if "printed_instance" in t else None
     needy = [pr["experiment"] for pr in printed if registry.get(pr.get("method", "priority")).needs_targets]
     if needy:  # checked now, not after the other runs have written their files
         from cppmodel.area.reader import load_instance
 
-        for key, f in (("instance", path.parent / t.get("instance")), ("printed_instance", pi)):
+        for key, f in (("instance", inst), ("printed_instance", pi)):
             if f is not None and not load_instance(f).targets:
                 raise t.fail(key, f"has no [[targets]], which the printed experiment {needy[0]!r} needs "
                                   "(its method, priority by default, searches targets first)")
-    return {"name": t.get("name"), "instance": _file(path, t, "instance"), "instance_key": t.get("instance"),
+    return {"name": t.get("name"), "instance": inst, "instance_key": t.get("instance"),
             "printed_instance": pi, "printed": printed, "base": path.parent}
 
 

@@ -16,6 +16,7 @@ import math
 import os
 from pathlib import Path
 
+from cppmodel.area.model import MAX_FOOTPRINT_M, MAX_SPEED, MAX_UAVS, MIN_SPEED
 from cppmodel.errors import InputError
 
 DEFAULTS = {"uavs": 2, "operators": 1, "setup_time_min": 2.0, "speed_m_per_s": 12.5,
@@ -198,9 +199,11 @@ def _check_flags(args) -> None:
     """The numeric flags in the instance file's ranges, each named (not the file that would be written)."""
     # flag, value, lowest, whether the lowest itself is allowed, highest (exclusive for --overlap), integer
     for flag, v, lo, lo_ok, hi, whole in (
-            ("--uavs", args.uavs, 1, True, 10_000, True), ("--operators", args.operators, 1, True, 10_000, True),
-            ("--setup", args.setup, 0.0, True, None, False), ("--speed", args.speed, 0.01, True, 1000.0, False),
-            ("--footprint", args.footprint, 0.0, False, 1e6, False), ("--overlap", args.overlap, 0.0, True, 1.0, False),
+            ("--uavs", args.uavs, 1, True, MAX_UAVS, True), ("--operators", args.operators, 1, True, MAX_UAVS, True),
+            ("--setup", args.setup, 0.0, True, None, False),
+            ("--speed", args.speed, MIN_SPEED, True, MAX_SPEED, False),
+            ("--footprint", args.footprint, 0.0, False, MAX_FOOTPRINT_M, False),
+            ("--overlap", args.overlap, 0.0, True, 1.0, False),
             ("--altitude", args.altitude, 0.0, False, None, False),
             ("--sensor-width", args.sensor_width, 0.0, False, None, False),
             ("--focal-length", args.focal_length, 0.0, False, None, False)):

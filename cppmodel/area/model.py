@@ -16,6 +16,12 @@ from cppmodel.graph import Graph, build_graph
 
 Point = tuple[float, float]
 
+# Sanity ranges of the reader, `init` and the benchmark families: beyond them a value is a
+# typo, and the arithmetic over- or underflows
+MAX_UAVS = 10_000
+MIN_SPEED, MAX_SPEED = 0.01, 1000.0  # m/s
+MAX_FOOTPRINT_M = 1e6
+
 SWEEP_METHODS = ("auto", "calipers", "degrees", "rows", "length", "cells")  # cppmodel.area.sweeps
 TARGET_RULES = ("paper", "footprint")
 
@@ -49,8 +55,8 @@ class Fleet:
         """This fleet with another number of UAVs and/or operators."""
         m = self.uavs if uavs is None else uavs
         o = self.operators if operators is None else operators
-        if not 1 <= m <= 10_000:
-            raise InputError(f"the number of UAVs (--uavs) must be an integer from 1 to 10,000, got {m}.")
+        if not 1 <= m <= MAX_UAVS:
+            raise InputError(f"the number of UAVs (--uavs) must be an integer from 1 to {MAX_UAVS:,}, got {m}.")
         if o < 1:
             raise InputError(f"the number of operators must be a positive integer, got {o}.")
         speeds = self.speeds_m_per_s

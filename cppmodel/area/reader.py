@@ -20,18 +20,14 @@ import os
 from dataclasses import replace
 from pathlib import Path
 
-from cppmodel.area.model import (SWEEP_METHODS, TARGET_RULES, Fleet, Instance, Row, Sensor,
-                                 Target, Wind)
+from cppmodel.area.model import (MAX_FOOTPRINT_M, MAX_SPEED, MAX_UAVS, MIN_SPEED, SWEEP_METHODS, TARGET_RULES,
+                                 Fleet, Instance, Row, Sensor, Target, Wind)
 from cppmodel.errors import InputError
 from cppmodel.tables import Table, read_toml
 
 KEYS = {"name", "source", "synthetic", "launch", "crs", "local_crs", "area", "sensor", "fleet",
         "targets", "rows", "options", "wind"}
 FOOTPRINT_TOL = 1e-6  # relative: footprint_m and eq 1 must agree when both are given
-# Sanity ranges: beyond them a value is a typo, and the arithmetic over- or underflows
-MAX_UAVS = 10_000
-MIN_SPEED, MAX_SPEED = 0.01, 1000.0  # m/s
-MAX_FOOTPRINT_M = 1e6
 
 
 def load_instance(path: str | Path) -> Instance:

@@ -27,6 +27,7 @@ from shapely.validation import explain_validity
 
 from cppmodel.area.model import Point
 from cppmodel.errors import InputError
+from cppmodel.tables import require_file
 
 NAME_FIELDS = ("name", "id", "title", "label")  # attributes a string `feature` is matched against
 
@@ -69,11 +70,7 @@ def layers(path: str | Path) -> list[tuple[str, str]]:
 
 
 def _existing(path: str | Path) -> str:
-    if Path(path).is_dir():
-        raise InputError(f"{path}: is a folder; an area file (GeoJSON, KML, GeoPackage, Shapefile) is expected.")
-    if not Path(path).is_file():
-        raise InputError(f"{path}: no such area file.")
-    return str(path)
+    return str(require_file(path, "area", "an area file (GeoJSON, KML, GeoPackage, Shapefile)"))
 
 
 def _first_line(exc: Exception) -> str:

@@ -22,8 +22,9 @@ import math
 import numpy as np
 
 from cppmodel.graph import Graph
-from cppmodel.bounds.reach import reach, row_out_and_back
+from cppmodel.bounds.reach import reach
 from cppmodel.routing.arcs import row_neighbours
+from cppmodel.routing.split import row_out_and_back
 
 
 def _classes(graph: Graph) -> list[int]:

@@ -11,6 +11,7 @@ import math
 import numpy as np
 
 from cppmodel.graph import Graph
+from cppmodel.routing.split import row_out_and_back
 
 
 def _parallel_frame(graph: Graph):
@@ -144,24 +145,6 @@ def reach(graph: Graph, prio=None, shares=(0.0, 0.25, 0.5, 0.75, 1.0)) -> float:
         mu, g = float((beta / c).min()), float((gamma / c).min())
         best = max(best, _mixed(length, mu * across + g * a0, (oab / c[:, None]).min(axis=0), c, d, graph))
     return best
-
-
-def row_out_and_back(graph: Graph) -> tuple[np.ndarray, np.ndarray]:
-    """Per UAV and row (M, R): the closed flight launch -> start -> end -> launch, and the reverse.
-
-    Computed once per airspeed class (UAVs of one airspeed have equal times).
-    """
-    R = graph.n_rows
-    s, e, z = 2 * np.arange(R) + 1, 2 * np.arange(R) + 2, np.zeros(R, dtype=int)
-    fwd, rev = np.empty((graph.uavs, R)), np.empty((graph.uavs, R))
-    for k in range(graph.uavs):
-        c = graph.speed_class(k)
-        if c < k:
-            fwd[k], rev[k] = fwd[c], rev[c]
-            continue
-        t = lambda i, j: graph.arc_time(k, i, j)  # noqa: E731
-        fwd[k], rev[k] = t(z, s) + t(s, e) + t(e, z), t(z, e) + t(e, s) + t(s, z)
-    return fwd, rev
 
 
 def _mixed(length: np.ndarray, reach_m: np.ndarray, oab_m: np.ndarray, c: np.ndarray, d: np.ndarray,

@@ -50,6 +50,7 @@ from cppmodel.budget import Budget
 from cppmodel.graph import Graph
 from cppmodel.methods.base import Method, Problem, param
 from cppmodel.routing.partition import DEFAULT_LOW_BITS, partition
+from cppmodel.routing.split import unflyable_row
 from cppmodel.routing.tours import Tours, speed_classes
 from cppmodel.plans.plan import Plan, make_plan, no_plan
 from cppmodel.plans.targets import PriorityRows
@@ -271,11 +272,9 @@ def _why_infeasible(graph: Graph, tours: Tours, prio: PriorityRows | None) -> st
     """One sentence on why no plan exists (the flight limit or the target cap)."""
     lim = graph.max_flight_time_min
     if lim is not None:
-        single = [min(tours.tour[c][1 << r] for c in set(tours.cls)) for r in range(graph.n_rows)]
-        worst = int(np.argmax(single))
-        if single[worst] > lim + 1e-9:
-            return (f"row {worst} alone needs {single[worst]:.2f} min of flight (out and back), more than "
-                    f"max_flight_time_min = {lim:g}; no plan can keep the endurance limit.")
+        why = unflyable_row(graph)
+        if why:
+            return why
         return (f"the rows cannot be split among {graph.uavs} UAVs so that each flies at most "
                 f"max_flight_time_min = {lim:g} min; add UAVs or raise the limit.")
     if prio is not None and prio.max_per_uav is not None:

@@ -200,12 +200,12 @@ def solve_milp(graph: Graph, solver: SolverConfig, *, instance: str = "", model:
     check_solver(solver)
     am = load_model(model)
     fam = family(am)
-    if fam == "arcs" and not hasattr(am, "X"):
-        raise InputError(f"model {model!r} has no route variables: {method} takes X[i, j, k] (eqs 3-9, "
-                         "models/coverage.py) or the row models' x and z (coverage_rows, priority_rows); "
-                         "models/priority.py is eqs 10-11 over regions, without routes.")
-    if fam == "arcs":  # eqs 3-9 as printed hold N^2 M binaries X: Pyomo builds ~1e5 a second at best
-        xs = graph.n_nodes ** 2 * graph.uavs
+    if fam == "arcs":
+        if not hasattr(am, "X"):
+            raise InputError(f"model {model!r} has no route variables: {method} takes X[i, j, k] (eqs 3-9, "
+                             "models/coverage.py) or the row models' x and z (coverage_rows, priority_rows); "
+                             "models/priority.py is eqs 10-11 over regions, without routes.")
+        xs = graph.n_nodes ** 2 * graph.uavs  # eqs 3-9 as printed: N^2 M binaries, ~1e5 a second at best
         if xs / BUILD_RATE > solver.time_limit_s:
             return no_plan(instance=instance, method=method, status="no_solution", solver=solver.name,
                            stats={"model": model, "x_variables": xs},

@@ -21,6 +21,7 @@ from cppmodel.errors import InputError
 from cppmodel.graph import build_graph
 from cppmodel.plans.checker import plan_problems
 from cppmodel.plans.plan import Plan, UavRoute
+from cppmodel.tables import require_file
 
 CHECKSUM_KEY = "plan_sha256"
 TOL_M, TOL_MIN = 0.01, 1e-5  # a written plan's coordinates and times are rounded
@@ -28,11 +29,7 @@ TOL_M, TOL_MIN = 0.01, 1e-5  # a written plan's coordinates and times are rounde
 
 def read_plan(path: str | Path) -> dict:
     """Read a plan JSON file (routes checked for shape), or raise one clear InputError."""
-    p = Path(path)
-    if p.is_dir():
-        raise InputError(f"{path}: is a folder; a plan JSON file is expected.")
-    if not p.is_file():
-        raise InputError(f"{path}: no such plan file.")
+    p = require_file(path, "plan", "a plan JSON file")
     try:
         data = json.loads(p.read_text(encoding="utf-8"))
     except (json.JSONDecodeError, UnicodeDecodeError) as exc:

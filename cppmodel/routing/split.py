@@ -20,7 +20,7 @@ from typing import Sequence
 import numpy as np
 
 from cppmodel.graph import Graph
-from cppmodel.routing.codes import TOL, route_flight
+from cppmodel.routing.codes import TOL
 from cppmodel.routing.heads import head_arrays
 
 INF = np.inf
@@ -148,16 +148,54 @@ def best_split(graph: Graph, giant: Sequence[int],
     return Split(z, float(h[n - 1]), routes)
 
 
+def row_out_and_back(graph: Graph) -> tuple[np.ndarray, np.ndarray]:
+    """Per UAV and row (M, R): the closed flight launch -> start -> end -> launch, and the reverse.
+
+    Computed once per airspeed class (UAVs of one airspeed have equal times).
+    """
+    R = graph.n_rows
+    s, e, z = 2 * np.arange(R) + 1, 2 * np.arange(R) + 2, np.zeros(R, dtype=int)
+    fwd, rev = np.empty((graph.uavs, R)), np.empty((graph.uavs, R))
+    for k in range(graph.uavs):
+        c = graph.speed_class(k)
+        if c < k:
+            fwd[k], rev[k] = fwd[c], rev[c]
+            continue
+        t = lambda i, j: graph.arc_time(k, i, j)  # noqa: E731
+        fwd[k], rev[k] = t(z, s) + t(s, e) + t(e, z), t(z, e) + t(e, s) + t(s, z)
+    return fwd, rev
+
+
+def unflyable_row(graph: Graph) -> str | None:
+    """The sentence naming the row that no UAV can fly alone within ``max_flight_time_min``, or None.
+
+    Out from the launch point, along the row (either way), back: the least closed flight
+    through a row. Above the limit, no plan exists, sorties or not (one sortie is what one
+    battery flies).
+    """
+    lim = graph.max_flight_time_min
+    if lim is None or graph.n_rows == 0:
+        return None
+    fwd, rev = row_out_and_back(graph)
+    alone = np.minimum(fwd, rev).min(axis=0)
+    over = np.flatnonzero(alone > lim * (1 + 1e-12) + 1e-9)
+    if not len(over):
+        return None
+    r = int(over[np.argmax(alone[over])])
+    more = f" ({len(over)} rows are too far: {', '.join(map(str, over[:8].tolist()))}{', ...' if len(over) > 8 else ''})"
+    swaps = "; no sortie can fly it" if graph.battery_swap_min is not None else ""
+    return (f"row {r} alone needs {alone[r]:.2f} min of flight (out and back), more than max_flight_time_min = "
+            f"{lim:g}{more if len(over) > 1 else ''}{swaps}; no plan can keep the endurance limit.")
+
+
 def limit_message(graph: Graph, method: str) -> str:
     """Why a heuristic found no plan within the flight-time limit, as one sentence."""
-    lim = graph.max_flight_time_min
-    worst = max(min(route_flight(graph, k, [(r, False)]) for k in range(graph.uavs))
-                for r in range(graph.n_rows))
-    if lim is not None and worst > lim + TOL:
-        return (f"{method}: a row alone needs {worst:.2f} min of flight (out and back), more than "
-                f"max_flight_time_min = {lim:g}; no plan can keep the endurance limit.")
+    why = unflyable_row(graph)
+    if why:
+        return f"{method}: {why}"
     return (f"{method} found no way to share the rows among {graph.uavs} UAVs with each flying "
-            f"at most max_flight_time_min = {lim:g} min; add UAVs, raise the limit or try the exact method.")
+            f"at most max_flight_time_min = {graph.max_flight_time_min:g} min; add UAVs, raise the limit or try "
+            "the exact method.")
 
 
 def wall_note(clock, done: str) -> str:

@@ -8,6 +8,8 @@ import math
 import random
 from dataclasses import dataclass
 
+from cppmodel.area.model import MAX_FOOTPRINT_M, MAX_SPEED, MIN_SPEED
+
 
 @dataclass(frozen=True)
 class ConvexFamily:
@@ -33,14 +35,14 @@ class ConvexFamily:
 
     def __post_init__(self) -> None:
         for name, ok in (("vertices", 3 <= self.vertices <= 10_000), ("aspect", 1 <= self.aspect <= 1e3),
-                         ("footprint_m", 0.1 <= self.footprint_m <= 1e6), ("overlap", 0 <= self.overlap < 1),
-                         ("targets", 0 <= self.targets <= 10_000),
-                         ("speed_m_per_s", 0.01 <= self.speed_m_per_s <= 1000),
+                         ("footprint_m", 0.1 <= self.footprint_m <= MAX_FOOTPRINT_M),
+                         ("overlap", 0 <= self.overlap < 1), ("targets", 0 <= self.targets <= 10_000),
+                         ("speed_m_per_s", MIN_SPEED <= self.speed_m_per_s <= MAX_SPEED),
                          ("setup_time_min", 0 <= self.setup_time_min <= 1e4)):
             if not ok:
-                raise ValueError(name, "is out of range: vertices 3-10,000, aspect 1-1,000, footprint_m "
-                                       "0.1-1e6, overlap in [0, 1), targets 0-10,000, speed_m_per_s 0.01-1000, "
-                                       "setup_time_min 0-10,000")
+                raise ValueError(name, f"is out of range: vertices 3-10,000, aspect 1-1,000, footprint_m "
+                                       f"0.1-{MAX_FOOTPRINT_M:g}, overlap in [0, 1), targets 0-10,000, speed_m_per_s "
+                                       f"{MIN_SPEED:g}-{MAX_SPEED:g}, setup_time_min 0-10,000")
 
     def instance(self, name: str, size: int, seed: int) -> str:
         """The instance file's text; the same arguments give the same bytes on any machine."""

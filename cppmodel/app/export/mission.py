@@ -28,7 +28,7 @@ class Mission:
             raise InputError(f"the plan to export is not a JSON object; {SOLVE_HINT}.")
         self.plan = plan
         self.name = repr(str(plan.get("instance") or plan_name or "plan"))
-        self.stem = _stem(plan, plan_name)
+        self.stem = file_stem(plan, plan_name)
         self.lonlat = _converter(plan, self.name, origin)
         self.altitude = _positive(
             altitude_m if altitude_m is not None else plan.get("altitude_m"),
@@ -124,7 +124,7 @@ def as_dict(value: Any) -> dict:
     return value if isinstance(value, dict) else {}
 
 
-def _stem(plan: dict, plan_name: str | None) -> str:
+def file_stem(plan: dict, plan_name: str | None) -> str:
     """File stem: ``plan_name`` as given, else a slug such as ``sand-cay_exact``."""
     if plan_name is not None:
         if not plan_name.strip() or plan_name in (".", "..") or re.search(r"[/\\\x00]", plan_name):
