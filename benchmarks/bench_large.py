@@ -148,6 +148,10 @@ def acceptance(df: pd.DataFrame) -> list[str]:
             good = r.wall_s < wall and r.peak_mb < mb
             out.append(f"{'PASS' if good else 'FAIL'} {r.instance}: {r.wall_s:.2f} s (< {wall:g}), "
                        f"{r.peak_mb:.0f} MB (< {mb})")
+    for _, r in df[(df["size"] >= 100) & (df.method == ours) & df.makespan_min.notna()].iterrows():
+        good = r.gap_to_bound <= GAP_ASKED
+        out.append(f"{'PASS' if good else 'FAIL'} {r.instance}: gap to the proven bound {100 * r.gap_to_bound:.2f} % "
+                   f"(<= {100 * GAP_ASKED:g} %)")
     return out
 
 
@@ -247,6 +251,7 @@ def report(df: pd.DataFrame, out: Path) -> None:
     print(text)
 
 
+GAP_ASKED = 0.05  # issue 10: the gap to bound_min asked from 100 rows up
 ARGS = argparse.Namespace()
 HAVE_ORTOOLS = False
 
