@@ -4,11 +4,14 @@ from __future__ import annotations
 
 import itertools
 import json
+from dataclasses import replace
 
 import pytest
 
-from conftest import cli, cli_json, graph_of, rows_instance
+from conftest import cli, cli_json, graph_of, route_length, rows_instance
 from cppmodel.pipeline import run
+from cppmodel.plans.checker import plan_problems
+from cppmodel.plans.plan import make_plan
 from cppmodel.routing.sorties import cut_sorties
 
 ROWS = [((100.0, 100.0 + 150 * i), (1600.0, 100.0 + 150 * i)) for i in range(6)]
@@ -48,8 +51,79 @@ def test_every_method_flies_in_sorties(tmp_path, method):
     from cppmodel.area.reader import load_instance
 
     plan = run(load_instance(sortie_instance(tmp_path, uavs=2)), method).plan
-    assert plan.has_routes
-    assert all(f <= 7.0 + 1e-6 for u in plan.uavs for f in (u.sorties or (u.flight_min,)))
+    assert plan.has_routes and any(len(u.sorties) >= 2 for u in plan.uavs)
+    for u in plan.uavs:
+        if not u.route:
+            continue
+        # the route cut at its returns to the launch point, each piece timed from its coordinates
+        pieces, cur = [], [u.route[0]]
+        for p in u.route[1:]:
+            cur.append(p)
+            if p == (0.0, 0.0):
+                pieces.append(cur)
+                cur = [p]
+        flights = [route_length(piece, (0.0, 0.0)) / 750.0 for piece in pieces]
+        assert all(f <= 7.0 + 1e-6 for f in flights)
+        assert list(u.sorties or (u.flight_min,)) == pytest.approx(flights, abs=1e-6)
+        assert u.time_min == pytest.approx(u.launch_delay_min + sum(flights) + 3.0 * (len(flights) - 1), abs=1e-6)
+
+
+@pytest.fixture
+def sortie_plan(tmp_path):
+    """The 6-row, 2-UAV instance's graph and its exact plan in sorties (valid: the control)."""
+    from cppmodel.area.reader import load_instance
+
+    r = run(load_instance(sortie_instance(tmp_path, uavs=2)), "exact")
+    assert len(r.plan.uavs[0].sorties) >= 2 and plan_problems(r.plan, r.graph) == []
+    return r.graph, r.plan
+
+
+def _with_uav(plan, k, **changes):
+    uavs = list(plan.uavs)
+    uavs[k - 1] = replace(uavs[k - 1], **changes)
+    return plan.with_(uavs=tuple(uavs))
+
+
+def test_checker_sortie_over_the_limit(sortie_plan):
+    """One sortie longer than max_flight_time_min is reported by its number, though the whole plan is sorties."""
+    g, plan = sortie_plan
+    u = plan.uavs[0]
+    i = max(range(len(u.sorties)), key=lambda j: u.sorties[j])
+    tight = replace(g, max_flight_time_min=u.sorties[i] - 0.1)
+    assert any(f"UAV 1 sortie {i + 1} flies" in p and "over max_flight_time_min" in p
+               for p in plan_problems(plan, tight))
+
+
+def test_checker_sortie_times_not_the_routes(sortie_plan):
+    """Reported sortie flights that the route's coordinates do not give are reported."""
+    g, plan = sortie_plan
+    u = plan.uavs[0]
+    bad = _with_uav(plan, 1, sorties=(u.sorties[0] + 0.5,) + tuple(u.sorties[1:]))
+    assert any("UAV 1's sorties" in p and "are not its route's" in p for p in plan_problems(bad, g))
+
+
+def test_checker_landing_without_battery_swaps(sortie_plan):
+    """A route that lands between rows is refused when the fleet has no battery_swap_min."""
+    g, plan = sortie_plan
+    assert any("has no battery_swap_min" in p for p in plan_problems(plan, replace(g, battery_swap_min=None)))
+
+
+def test_checker_uavs_out_of_order(sortie_plan):
+    """UAVs listed out of their numbers' order are reported (each number's delay depends on it)."""
+    g, plan = sortie_plan
+    a, b = plan.uavs[0], plan.uavs[1]
+    swapped = plan.with_(uavs=(replace(a, uav=2), replace(b, uav=1)) + tuple(plan.uavs[2:]))
+    assert any("UAV number 2 is listed in place 1" in p for p in plan_problems(swapped, g))
+
+
+def test_checker_unused_uav_with_a_time(sortie_plan):
+    """A UAV without a route that still reports a time is reported."""
+    g, _ = sortie_plan
+    g = replace(g, max_flight_time_min=None)  # one UAV flies every row in one go, the other stays
+    plan = make_plan(g, [[(r, r % 2 == 1) for r in range(6)], []], instance="t", method="t")
+    assert plan_problems(plan, g) == []
+    assert any("UAV 2 has no route but rows or a time" in p
+               for p in plan_problems(_with_uav(plan, 2, time_min=1.0), g))
 
 
 def test_export_writes_one_mission_per_sortie(tmp_path):
@@ -88,18 +162,10 @@ def test_a_row_one_battery_cannot_fly_without_swaps_is_named(tmp_path):
     assert "alone needs" in d["message"] and "sortie" not in d["message"]
 
 
-def test_cut_sorties_is_optimal_for_its_order():
-    """The cut minimises flights + swaps over every way of cutting the sequence (brute force)."""
-    inst = rows_instance(ROWS, uavs=1, max_flight=7.0)
-    g = graph_of(inst)
-    from dataclasses import replace
-
-    g = replace(g, battery_swap_min=3.0)
-    seq = [(r, r % 2 == 1) for r in range(6)]
-    cut = cut_sorties(g, 0, seq)
-    cost = sum(g.flight(0, s) for s in cut) + 3.0 * (len(cut) - 1)
+def _best_cut_by_brute_force(g, seq, lim, swap):
+    """Least flights + swaps over every way of cutting ``seq`` into sorties that keep ``lim``."""
     best = float("inf")
-    for mask in itertools.product((0, 1), repeat=5):
+    for mask in itertools.product((0, 1), repeat=len(seq) - 1):
         parts, cur = [], [seq[0]]
         for bit, x in zip(mask, seq[1:]):
             if bit:
@@ -107,6 +173,29 @@ def test_cut_sorties_is_optimal_for_its_order():
                 cur = []
             cur.append(x)
         parts.append(cur)
-        if all(g.flight(0, p) <= 7.0 + 1e-9 for p in parts):
-            best = min(best, sum(g.flight(0, p) for p in parts) + 3.0 * (len(parts) - 1))
-    assert cost == pytest.approx(best)
+        if all(g.flight(0, p) <= lim + 1e-9 for p in parts):
+            best = min(best, sum(g.flight(0, p) for p in parts) + swap * (len(parts) - 1))
+    return best
+
+
+@pytest.mark.parametrize("seed", range(40))
+def test_cut_sorties_is_optimal_for_its_order(seed):
+    """On random rows, limits and swap times: the cut keeps the limit in every sortie and its
+    flights + swaps equal the best of every way of cutting the sequence (brute force)."""
+    import numpy as np
+
+    rng = np.random.default_rng(seed)
+    n = int(rng.integers(3, 8))
+    rows = [((float(x), float(y)), (float(x + ln), float(y)))
+            for x, y, ln in zip(rng.uniform(50, 1500, n), rng.uniform(50, 1500, n), rng.uniform(100, 1200, n))]
+    g = graph_of(rows_instance(rows, uavs=1))
+    seq = [(int(r), bool(v)) for r, v in zip(rng.permutation(n), rng.integers(0, 2, n))]
+    lim = float(rng.uniform(0.3, 0.8)) * g.flight(0, seq)
+    lim = max(lim, max(g.flight(0, [x]) for x in seq))  # every row flyable alone
+    swap = float(rng.uniform(0.0, 5.0))
+    g = replace(g, max_flight_time_min=lim, battery_swap_min=swap)
+    cut = cut_sorties(g, 0, seq)
+    assert [x for part in cut for x in part] == seq
+    assert all(g.flight(0, part) <= lim + 1e-9 for part in cut)
+    cost = sum(g.flight(0, part) for part in cut) + swap * (len(cut) - 1)
+    assert cost == pytest.approx(_best_cut_by_brute_force(g, seq, lim, swap), rel=1e-12)
