@@ -38,26 +38,66 @@ def test_every_bound_below_the_optimum(seed):
             assert bound(g) <= best * (1 + 1e-9), f"{name} above the optimum on instance {s}"
 
 
-@pytest.mark.parametrize("seed", [3, 7, 11, 19, 23])
-def test_bounds_below_the_optimum_with_a_flight_limit(seed):
-    """A binding flight limit only raises the optimum; the bounds that use it stay below."""
-    g0 = instance(seed)
+def _limited(g0: Graph):
+    """g0 with a flight limit that binds (raises the optimum) and can still be kept, and the optimum; else None."""
     free = solve_exact(g0)
-    g = dataclasses.replace(g0, max_flight_time_min=0.9 * max(u.flight_min for u in free.uavs))
-    best = solve_exact(g)
-    if best.has_routes:
-        assert lower_bound(g)[0] <= best.makespan_min * (1 + 1e-9)
+    longest = max(u.flight_min for u in free.uavs)
+    for factor in (0.99, 0.97, 0.95, 0.9):
+        g = dataclasses.replace(g0, max_flight_time_min=factor * longest)
+        best = solve_exact(g)
+        if best.has_routes and best.makespan_min > free.makespan_min + 1e-6:
+            return g, best.makespan_min
+    return None
 
 
-@pytest.mark.parametrize("seed", [2, 5, 8, 14, 17])
+@pytest.mark.parametrize("seed", range(0, 60, 20))
+def test_bounds_below_the_optimum_with_a_flight_limit(seed):
+    """A binding flight limit raises the optimum; each bound, which may use the limit, stays below it."""
+    checked = 0
+    for s in range(seed, seed + 20):
+        found = _limited(instance(s))
+        if found is None:
+            continue
+        g, best = found
+        checked += 1
+        for name, bound in BOUNDS.items():
+            assert bound(g) <= best * (1 + 1e-9), f"{name} above the optimum on instance {s} with a flight limit"
+    assert checked >= 5  # the test is about bounds under a limit, not about instances without one
+
+
+def _targets(g: Graph, rng) -> PriorityRows:
+    """Three target rows of 2, 1 and 2 targets, at most three per UAV: two owners at least."""
+    rows = tuple(int(r) for r in rng.choice(g.n_rows, size=3, replace=False))
+    return PriorityRows(rows, tuple(bool(v) for v in rng.integers(0, 2, 3)), (2, 1, 2), 3)
+
+
+@pytest.mark.parametrize("seed", range(0, 60, 20))
 def test_bounds_below_the_targets_first_optimum(seed):
-    """With targets first (fixed entries, max_per_uav) the bound stays below priority-exact."""
-    g = instance(seed)
-    rows = tuple(range(0, g.n_rows, 3))
-    prio = PriorityRows(rows, tuple(bool(r % 2) for r in rows), (2,) * len(rows), 3)
-    best = solve_exact(g, prio=prio)
-    if best.has_routes:
-        assert lower_bound(g, prio)[0] <= best.makespan_min * (1 + 1e-9)
+    """With targets first (fixed entries, at most max_per_uav targets each, so several owners) each
+    bound stays below priority-exact's optimum."""
+    checked = 0
+    for s in range(seed, seed + 20):
+        g = instance(s)
+        if g.n_rows < 3 or g.uavs < 2:
+            continue
+        prio = _targets(g, np.random.default_rng(s))
+        best = solve_exact(g, prio=prio)
+        assert best.has_routes
+        checked += 1
+        for name, bound in BOUNDS.items():
+            assert bound(g, prio) <= best.makespan_min * (1 + 1e-9), f"{name} above the optimum on instance {s}"
+    assert checked >= 8
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_targets_that_need_two_owners_raise_the_workload_bound(seed):
+    """Long launch delays make one UAV the workload bound's best count; targets that need two
+    owners raise it to two UAVs' share, still below priority-exact's optimum."""
+    rng = np.random.default_rng(seed)
+    g = graph_of(rows_instance(parallel_rows(rng, 5), uavs=3, operators=1, setup=float(rng.uniform(15, 40))))
+    prio = _targets(g, rng)
+    best = solve_exact(g, prio=prio).makespan_min
+    assert workload(g) < workload(g, prio) <= best * (1 + 1e-9)
 
 
 def test_reach_needs_parallel_rows():
