@@ -117,10 +117,12 @@ def test_coinciding_turning_points_are_refused(tmp_path, launch, rows, phrase):
     path = _rows_file(tmp_path, launch, rows)
     for method in ("auto", "fast", "serpentine"):
         assert_one_line_error(cli("solve", path, "--method", method), phrase)
-    moved = _rows_file(tmp_path, (launch[0] - 0.01, launch[1]), [(a, (b[0] + 0.01 * i, b[1])) for i, (a, b)
-                                                                  in enumerate(rows)])
-    if "launch" in phrase:
-        assert cli("solve", moved).returncode == 0
+    # every point 1 cm (or more) off every other: the launch 1 cm aside, row i shifted by (i, i) cm
+    moved = _rows_file(tmp_path, (launch[0] - 0.01, launch[1]),
+                       [((a[0] + 0.01 * i, a[1] + 0.01 * i), (b[0] + 0.01 * i, b[1] + 0.01 * i))
+                        for i, (a, b) in enumerate(rows)])
+    proc = cli("solve", moved)
+    assert proc.returncode == 0, proc.stderr
 
 
 def test_a_launch_point_on_the_area_edge_at_a_row_end(tmp_path):
@@ -182,3 +184,25 @@ def test_a_folder_given_as_a_file_is_said_to_be_one(args, phrase):
 def test_flags_that_would_be_ignored_are_refused(args, phrase):
     """--model with a method that takes no model file, --out '': they were silently ignored."""
     assert_one_line_error(cli(*args), phrase)
+
+
+def test_a_plan_that_fails_the_checker_exits_3_and_writes_nothing(monkeypatch, tmp_path, capsys):
+    """A method of our own returning a broken plan (a row nobody flies): exit 3, one sentence
+    naming the checker's finding, no traceback, and no plan file written."""
+    import dataclasses
+
+    from cppmodel.app.cli import main
+    from cppmodel.methods import registry
+    from cppmodel.plans.plan import make_plan
+
+    def broken(problem, params, budget, seed):
+        return make_plan(problem.graph, [[(0, False)], [(2, False)]], instance=problem.name, method="serpentine")
+
+    monkeypatch.setitem(registry.METHODS, "serpentine",
+                        dataclasses.replace(registry.METHODS["serpentine"], solve=broken))
+    out = tmp_path / "plan.json"
+    assert main(["solve", str(TINY), "--method", "serpentine", "--out", str(out)]) == 3
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "internal error, a plan failed the checker" in err
+    assert "row 1 is flown 0 times" in err and "Traceback" not in err
+    assert list(tmp_path.iterdir()) == []

@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 from shapely.geometry import MultiPoint, Polygon
 
+from conftest import eq3_time
 from cppmodel.methods.aco import AcoParams, solve_aco
 from cppmodel.plans.checker import check_plan
 from cppmodel.errors import InputError
@@ -122,14 +123,23 @@ def test_split_over_limit_is_infeasible():
     assert np.isinf(sp.makespan) and sp.routes == ()
 
 
-def test_route_flight_and_makespan_match_make_plan():
-    """``route_flight`` and ``makespan`` agree with the plan's own eq 3 times."""
+def test_route_flight_and_makespan_match_the_coordinates():
+    """``route_flight``, ``makespan`` and the plan's times equal eq 3 recomputed from the rows' ends
+    (launch -> each row's entry -> its exit -> ... -> launch at 600 m/min, plus t_s ceil(k/O))."""
     g = random_graph(7, 5, 3, 2)
     seqs = [[(0, False), (2, True)], [], [(4, True), (1, False), (3, False)]]
+    launch = tuple(g.points[0])
     plan = make_plan(g, seqs, instance="t", method="t")
-    for k, u in enumerate(plan.uavs):
-        assert route_flight(g, k, seqs[k]) == pytest.approx(u.flight_min, abs=1e-9)
-    assert makespan(g, seqs) == pytest.approx(plan.makespan_min, abs=1e-9)
+    times = []
+    for k, seq in enumerate(seqs, start=1):
+        pts = [p for r, rev in seq for p in ((tuple(g.points[2 + 2 * r]), tuple(g.points[1 + 2 * r])) if rev
+                                               else (tuple(g.points[1 + 2 * r]), tuple(g.points[2 + 2 * r])))]
+        t = eq3_time(pts, launch, k, 2, speed_m_per_min=600.0, setup=2.0)
+        times.append(t)
+        assert route_flight(g, k - 1, seq) == pytest.approx(t - (2.0 * ((k + 1) // 2) if seq else 0.0), abs=1e-9)
+        assert plan.uavs[k - 1].time_min == pytest.approx(t, abs=1e-9)
+    assert makespan(g, seqs) == pytest.approx(max(times), abs=1e-9)
+    assert plan.makespan_min == pytest.approx(max(times), abs=1e-9)
     assert decode(encode(seqs[2])) == seqs[2]
 
 
