@@ -81,9 +81,10 @@ def test_paper_vs_ours(results):
     """The printed time sits next to the evaluation of its printed routes and ours."""
     p = pd.read_csv(results / "paper_vs_ours.csv")
     assert list(p.columns[:5]) == ["island", "experiment", "printed_min", "printed_routes_evaluated_min", "ours_min"]
-    row = p.iloc[0]
-    assert row.printed_routes_evaluated_min == pytest.approx(row.printed_min, abs=1e-3)
-    assert row.ours_min <= row.printed_min + 0.01
+    assert len(p) >= 1
+    for row in p.itertuples():
+        assert row.printed_routes_evaluated_min == pytest.approx(row.printed_min, abs=1e-3), row
+        assert row.ours_min <= row.printed_min + 0.01, row
 
 
 def test_turning_points_cover_every_row(results):
@@ -115,7 +116,8 @@ def test_a_complete_run_writes_its_manifest_last(results):
 
 
 def test_a_killed_reproduce_resumes(tmp_path):
-    """Killed half-way, reproduce leaves no manifest; run again it finishes with every run once."""
+    """Killed half-way, reproduce leaves no manifest; run again it reuses the finished runs and
+    finishes with every run once."""
     import signal
     import time
 
@@ -129,9 +131,12 @@ def test_a_killed_reproduce_resumes(tmp_path):
     proc.send_signal(signal.SIGKILL)
     proc.wait(timeout=30)
     assert not (out / "manifest.json").exists()
-    done = len(list((out / "tasks").glob("*.json")))
+    finished = {p.name: (p.read_bytes(), p.stat().st_mtime_ns) for p in (out / "tasks").glob("*.json")}
+    done = len(finished)
     r = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
     assert r.returncode == 0, r.stderr
+    # the finished runs are reused, not run again: their files are untouched
+    assert {n: ((out / "tasks" / n).read_bytes(), (out / "tasks" / n).stat().st_mtime_ns) for n in finished} == finished
     assert (out / "manifest.json").is_file()
     tsz = pd.read_csv(out / "tsz.csv")
     ref = pd.read_csv(DATA / "reproduce_reference" / "tsz.csv")
