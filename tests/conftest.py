@@ -114,31 +114,62 @@ def _oriented(rows, r, rev):
     return (b, a) if rev else (a, b)
 
 
-def best_flight(rows, subset, launch, speed, head=()):
+def wind_leg_minutes(p, q, speed, wind) -> float:
+    """Minutes from p to q holding the course at airspeed ``speed`` (m/min) in ``wind`` (m/min):
+    the ground speed g > 0 with |g u - w| = speed found by bisection, not by formula."""
+    d = math.dist(p, q)
+    if d == 0.0:
+        return 0.0
+    ux, uy = (q[0] - p[0]) / d, (q[1] - p[1]) / d
+    lo, hi = 0.0, speed + math.hypot(*wind)
+    for _ in range(100):
+        g = 0.5 * (lo + hi)
+        if math.hypot(g * ux - wind[0], g * uy - wind[1]) > speed:
+            hi = g
+        else:
+            lo = g
+    return d / (0.5 * (lo + hi))
+
+
+def best_flight(rows, subset, launch, speed, head=(), wind=None):
     """Shortest closed flight over ``subset`` by trying every order and direction.
 
     ``head`` is a fixed prefix of ``(row, reversed)`` flown first (targets first); the
-    other rows of ``subset`` follow in every order and direction.
+    other rows of ``subset`` follow in every order and direction. With ``wind`` (m/min)
+    each leg is timed by :func:`wind_leg_minutes` (remembered per leg).
     """
     rest = [r for r in subset if r not in {h[0] for h in head}]
+    legs: dict = {}
+
+    def minutes(pts) -> float:
+        if wind is None:
+            return route_length(pts, launch) / speed
+        path = [tuple(launch)] + [tuple(p) for p in pts] + [tuple(launch)]
+        total = 0.0
+        for a, b in zip(path, path[1:]):
+            if (a, b) not in legs:
+                legs[a, b] = wind_leg_minutes(a, b, speed, wind)
+            total += legs[a, b]
+        return total
+
     best = math.inf
     for perm in itertools.permutations(rest):
         for dirs in itertools.product((False, True), repeat=len(perm)):
             pts = []
             for r, rev in list(head) + list(zip(perm, dirs)):
                 pts += list(_oriented(rows, r, rev))
-            best = min(best, route_length(pts, launch) / speed)
+            best = min(best, minutes(pts))
     return best
 
 
 def brute_force_makespan(rows, uavs, operators, launch=(0.0, 0.0), speed=SPEED_M_PER_MIN,
-                         setup=SETUP_MIN, max_flight=None, prio=None):
+                         setup=SETUP_MIN, max_flight=None, prio=None, wind=None):
     """The optimum of eqs 3-9 by enumerating every row -> UAV assignment, order and direction.
 
     ``speed`` is m/min, one number or one per UAV. ``prio`` (rows, reversed, counts,
     max_per_uav): every UAV flies the target rows it owns first, in priority order,
-    entered as given, and owns at most ``max_per_uav`` targets. Returns ``inf`` when no
-    assignment is feasible.
+    entered as given, and owns at most ``max_per_uav`` targets. ``wind`` (m/min): legs at
+    the ground speed of a UAV holding its course. Returns ``inf`` when no assignment is feasible.
     """
     R = len(rows)
     speeds = list(speed) if isinstance(speed, (list, tuple)) else [speed] * uavs
@@ -155,7 +186,7 @@ def brute_force_makespan(rows, uavs, operators, launch=(0.0, 0.0), speed=SPEED_M
                     flights[key] = math.inf
                     return math.inf
                 head = tuple((p_rows[i], p_rev[i]) for i in owned)
-            f = best_flight(rows, sorted(subset), launch, v, head)
+            f = best_flight(rows, sorted(subset), launch, v, head, wind)
             if max_flight is not None and f > max_flight + 1e-9:
                 f = math.inf
             flights[key] = f

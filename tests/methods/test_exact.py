@@ -67,6 +67,27 @@ def test_exact_equals_brute_force_on_random_rows(seed):
     assert_times_from_coordinates(plan, inst)
 
 
+@pytest.mark.parametrize("seed", range(12))
+def test_exact_equals_brute_force_in_wind(seed):
+    """In wind, with 2-3 UAVs of mixed airspeeds, the DP's optimum is brute force's minimum, every
+    leg timed by bisection on the wind triangle (the bound tests trust exact in wind)."""
+    from cppmodel.graph import Graph
+
+    rng = np.random.default_rng(100 + seed)
+    rows = random_rows(rng, int(rng.integers(3, 6)))
+    m, o = int(rng.integers(2, 4)), int(rng.integers(1, 3))
+    launch = tuple(map(float, rng.uniform(-500, 500, 2)))
+    g0 = graph_of(rows_instance(rows, uavs=m, operators=o, launch=launch))
+    speeds = [float(v) for v in g0.airspeed * rng.uniform(0.7, 1.4, m)]
+    wind = tuple(float(w) for w in rng.uniform(-0.4, 0.4, 2) * min(speeds))
+    g = Graph(g0.points, np.asarray(speeds), g0.setup_time_min, g0.operators, None, wind)
+    plan = solve_exact(g)
+    assert plan.status == "optimal"
+    want = brute_force_makespan(rows, m, o, launch=launch, speed=speeds, setup=g0.setup_time_min, wind=wind)
+    assert plan.makespan_min == pytest.approx(want, rel=1e-9)
+    check_plan(plan, g)
+
+
 @PROPERTY
 @given(coords=convex_polygons(), n=st.integers(2, 5), m=st.integers(1, 3), o=st.integers(1, 2),
        launch=st.tuples(st.floats(-1500, 1500), st.floats(-1500, 1500)))
