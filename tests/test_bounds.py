@@ -181,3 +181,15 @@ def test_pipeline_reports_the_bound_beyond_the_dp():
     value, name = lower_bound(res.graph)
     assert p.stats["bound_from"] == name and p.bound_min == pytest.approx(value)
     assert 0.0 <= p.gap < 1.0 and p.bound_min <= p.makespan_min
+
+
+def test_workload_is_exact_on_a_square_loop():
+    """One UAV, four rows along a square's sides with 10 m gaps at the corners, launch off a corner:
+    the optimal loop leaves every row by its least exit, so the workload bound equals the optimum
+    (a bound inflated by any margin would exceed it)."""
+    rows = [((10.0, 0.0), (990.0, 0.0)), ((1000.0, 10.0), (1000.0, 990.0)),
+            ((990.0, 1000.0), (10.0, 1000.0)), ((0.0, 990.0), (0.0, 10.0))]
+    g = graph_of(rows_instance(rows, uavs=1, operators=1, launch=(-5.0, -5.0)))
+    best = solve_exact(g).makespan_min
+    assert workload(g) == pytest.approx(best, rel=1e-12)
+    assert max(b(g) for b in BOUNDS.values()) <= best * (1 + 1e-12)
