@@ -8,7 +8,7 @@ import xml.etree.ElementTree as ET
 from pathlib import Path
 
 import pytest
-from hypothesis import given, settings
+from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 from pyproj import Geod, Transformer
 
@@ -247,18 +247,23 @@ def test_metric_plan_with_origin(tmp_path):
 @settings(max_examples=25, deadline=None)
 @given(st.floats(-179, 179), st.floats(-75, 75),
        st.lists(st.tuples(st.floats(-5000, 5000), st.floats(-5000, 5000)), min_size=1, max_size=5))
-def test_metric_plan_wpl_matches_local_frame(lon0, lat0, inner):
-    """WPL waypoints of a metric plan sit where local_frame_lonlat puts them."""
+def test_metric_plan_wpl_matches_the_geodesics(lon0, lat0, inner):
+    """WPL waypoints of a metric plan lie at the distance hypot(x, y) and bearing atan2(x, y) of
+    each (east, north) point from the origin (geodesics by pyproj, not by the exporter's frame)."""
+    import math
     import tempfile
 
-    from cppmodel.area.crs import local_frame_lonlat
-
+    assume(all(math.hypot(x, y) > 1e-3 for x, y in inner))  # a point at the launch is a landing, no waypoint
     plan = metric_plan()
     plan["uavs"][0]["route"] = [[0, 0], *map(list, inner), [0, 0]]
     with tempfile.TemporaryDirectory() as tmp:
         rows = read_wpl(export_plan(plan, "wpl", tmp, origin=(lon0, lat0))[0])
-    for r, expected in zip(rows[2:-1], local_frame_lonlat(inner, (lon0, lat0))):
-        assert close((float(r[9]), float(r[8])), expected)
+    waypoints = rows[2:-1]
+    assert len(waypoints) == len(inner)
+    geod = Geod(ellps="WGS84")
+    for r, (x, y) in zip(waypoints, inner):
+        lon, lat, _ = geod.fwd(lon0, lat0, math.degrees(math.atan2(x, y)), math.hypot(x, y))
+        assert geod.inv(lon, lat, float(r[9]), float(r[8]))[2] < 0.01  # metres off
 
 
 def test_projected_plan_matches_pyproj(tmp_path):
