@@ -215,6 +215,18 @@ def test_checker_rows_not_matching_route(tiny):
     assert any("do not match its route" in p for p in plan_problems(bad, g))
 
 
+def test_checker_sortie_of_no_whole_rows(tiny):
+    """A sortie with an odd number of turning points, or none (a landing right after take-off),
+    is reported: it cannot consist of whole rows."""
+    g, plan = tiny
+    u = next(u for u in plan.uavs if len(u.rows) >= 2)
+    route = list(u.route)
+    odd = _set_uav(plan, u.uav, route=tuple(route[:-2] + route[-1:]))
+    assert any("an odd number of turning points" in p for p in plan_problems(odd, g))
+    empty = _set_uav(plan, u.uav, route=tuple(route[:1] + route[:1] + route[1:]))
+    assert any("a sortie with no turning points" in p for p in plan_problems(empty, g))
+
+
 def test_checker_raises_plan_error(tiny):
     """check_plan raises PlanError listing the problems of a broken plan."""
     g, _ = tiny
