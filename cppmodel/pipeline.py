@@ -83,7 +83,7 @@ def run(inst: Instance, method: str, cfg: Config | None = None, *, seed: int = 0
     if plan.has_routes and plan.bound_min is None:
         plan = with_proven_bound(plan, problem, cfg)
     if sorties and plan.has_routes:
-        plan = in_sorties(plan, graph)
+        plan = in_sorties(plan, graph, problem.prio)
     plan = _checked(plan, m, graph, problem.prio)
     if plan.has_routes and inst.targets:
         plan = plan.with_(targets=target_reports(inst, sweep.rows, graph, plan, rule, sweep.footprint_m))
@@ -140,12 +140,14 @@ def with_proven_bound(plan: Plan, problem: Problem, cfg: Config) -> Plan:
                       stats={**plan.stats, "bound_from": name})
 
 
-def in_sorties(plan: Plan, graph: Graph) -> Plan:
+def in_sorties(plan: Plan, graph: Graph, prio=None) -> Plan:
     """A plan made without the flight limit, each UAV's rows cut into sorties that keep it.
 
     The method planned as if one battery flew everything; landing between rows costs
-    ``battery_swap_min`` per landing. Its bound (the relaxed problem's) stays valid, but a
-    plan that needed sorties is no longer proven optimal (``feasible``, gap from it).
+    ``battery_swap_min`` per landing. Its bound (the relaxed problem's) stays valid, and
+    where sorties were needed it is raised to the cheap bounds that count the sorties and
+    swaps each UAV's flight needs (:func:`cppmodel.routing.sorties.flight_budget`); such a
+    plan is no longer proven optimal (``feasible``, gap from the better bound).
     """
     from cppmodel.plans.plan import make_plan
     from cppmodel.routing.sorties import cut_sorties, worst_row
@@ -161,11 +163,23 @@ def in_sorties(plan: Plan, graph: Graph) -> Plan:
                                    f"max_flight_time_min = {graph.max_flight_time_min:g}: no sortie can fly it")
         sorties.append(cut)
     n = [len(s) for s in sorties]
-    status = plan.status if max(n, default=1) <= 1 else "feasible"
-    note = "" if status == plan.status else (
-        f"flown in sorties ({', '.join(f'UAV {k + 1}: {c}' for k, c in enumerate(n) if c > 1)}), "
-        f"{graph.battery_swap_min:g} min on the ground per battery swap; the bound is the one-battery optimum")
-    out = make_plan(graph, [], sorties=sorties, instance=plan.instance, method=plan.method, status=status,
-                    bound_min=plan.bound_min, solve_seconds=plan.solve_seconds, solver=plan.solver,
-                    message="; ".join(x for x in (plan.message, note) if x), stats=plan.stats)
-    return out
+    if max(n, default=1) <= 1:
+        return make_plan(graph, [], sorties=sorties, instance=plan.instance, method=plan.method,
+                         status=plan.status, bound_min=plan.bound_min, solve_seconds=plan.solve_seconds,
+                         solver=plan.solver, message=plan.message, stats=plan.stats)
+    from cppmodel.bounds import lower_bound
+
+    bound, stats = plan.bound_min, dict(plan.stats)
+    counted, name = lower_bound(graph, prio)
+    if bound is None or counted > bound:
+        bound, stats["bound_from"] = counted, f"{name} with sorties"
+    note = (f"flown in sorties ({', '.join(f'UAV {k + 1}: {c}' for k, c in enumerate(n) if c > 1)}), "
+            f"{graph.battery_swap_min:g} min on the ground per battery swap; the bound "
+            + ("is the one-battery problem's" if stats.get("bound_from") == plan.stats.get("bound_from")
+               else "counts the sorties and swaps each UAV's flight needs"))
+    out = make_plan(graph, [], sorties=sorties, instance=plan.instance, method=plan.method, status="feasible",
+                    bound_min=bound, solve_seconds=plan.solve_seconds, solver=plan.solver,
+                    message="; ".join(x for x in (plan.message, note) if x), stats=stats)
+    if out.makespan_min is not None and out.makespan_min < bound <= out.makespan_min * (1 + 1e-9):
+        bound = out.makespan_min  # equal up to rounding
+    return out.with_(bound_min=bound, gap=relative_gap(out.makespan_min, bound))

@@ -24,6 +24,7 @@ import numpy as np
 from cppmodel.graph import Graph
 from cppmodel.bounds.reach import reach
 from cppmodel.routing.arcs import row_neighbours
+from cppmodel.routing.sorties import flight_budget
 from cppmodel.routing.split import row_out_and_back
 
 
@@ -104,8 +105,11 @@ def workload(graph: Graph, prio=None) -> float:
     leave home cost ``home_r`` instead of the least exit ``x_r``, so the exits cost at
     least ``sum x_r`` plus the m smallest ``home_r - x_r``; the m legs out at least the
     m smallest ``out_r``. The m used UAVs have delays at least ``d_1 .. d_m`` and
-    ``F_k <= T - d_k`` (and ``<= max_flight_time_min``), so
-    ``T >= min over feasible m of (W_m + d_1 + ... + d_m) / m``. O(R log R).
+    ``F_k <= T - d_k``, so ``T >= min over m of (W_m + d_1 + ... + d_m) / m``. With a
+    flight limit (and battery swaps) ``F_k <= flight_budget(T - d_k)``
+    (:func:`~cppmodel.routing.sorties.flight_budget`; sorties only add legs out and home,
+    each at least the exit it replaces), so T_m is the least T with
+    ``sum_k flight_budget(T - d_k) >= W_m`` (bisection). O(R log R).
     """
     M, R = graph.uavs, graph.n_rows
     legs = _legs(graph)
@@ -120,10 +124,26 @@ def workload(graph: Graph, prio=None) -> float:
     best = np.inf
     for m in range(_min_uavs(graph, prio), min(M, R) + 1):
         w = rows + x.sum() + ret[:m].sum() + out[:m].sum()
-        if lim is not None and w > m * lim * (1 + 1e-12):
-            continue
-        best = min(best, (w + d[:m].sum()) / m)
+        if lim is None:
+            best = min(best, (w + d[:m].sum()) / m)
+        elif graph.battery_swap_min is not None or w <= m * lim * (1 + 1e-12):
+            best = min(best, _least_time(graph, w, d[:m]))
     return float(best) if np.isfinite(best) else float(out_and_back(graph, prio))
+
+
+def _least_time(graph: Graph, work: float, d: np.ndarray) -> float:
+    """The least T with ``sum_k flight_budget(T - d_k) >= work`` (bisection; the budget grows with T)."""
+    def covers(T: float) -> bool:
+        return float(np.maximum(flight_budget(graph, T - d), 0.0).sum()) >= work * (1 - 1e-12)
+
+    lo = (work + d.sum()) / len(d)  # the budget never exceeds T - d_k
+    hi = max(lo, float(d.max())) + work + 1.0
+    while not covers(hi):
+        hi = 2.0 * hi
+    while hi - lo > 1e-12 * hi:
+        mid = 0.5 * (lo + hi)
+        lo, hi = (lo, mid) if covers(mid) else (mid, hi)
+    return hi
 
 
 def lower_bound(graph: Graph, prio=None) -> tuple[float, str]:

@@ -11,6 +11,7 @@ import math
 import numpy as np
 
 from cppmodel.graph import Graph
+from cppmodel.routing.sorties import flight_budget
 from cppmodel.routing.split import row_out_and_back
 
 
@@ -61,15 +62,15 @@ def _wind_rates(v: float, wu: float, wn: float, share: float) -> tuple[float, fl
 
 
 def _greedy_bound(work: np.ndarray, reach_m: np.ndarray, per_uav: np.ndarray, d: np.ndarray,
-                  lim: float | None) -> float:
-    """Least T at which UAVs with budgets min(T - d_k, lim) / per_uav_k cover the work (greedy, bisection)."""
+                  graph: Graph) -> float:
+    """Least T at which UAVs with budgets flight_budget(T - d_k) / per_uav_k cover the work (greedy, bisection)."""
     order = np.argsort(-reach_m, kind="stable")
     reach_m, work = reach_m[order], work[order]
     cum = np.concatenate([[0.0], np.cumsum(work)])
     R = len(work)
 
     def covers(T: float) -> bool:
-        f = T - d if lim is None else np.minimum(T - d, lim)
+        f = flight_budget(graph, T - d)
         done = 0.0
         for b in np.sort(f / per_uav)[::-1]:
             i = min(int(np.searchsorted(cum, done, side="right")) - 1, R - 1)
@@ -81,7 +82,11 @@ def _greedy_bound(work: np.ndarray, reach_m: np.ndarray, per_uav: np.ndarray, d:
         return False
 
     hi = float(d.max() + per_uav.max() * (reach_m.max() + cum[-1])) + 1.0
-    if not covers(hi):
+    for _ in range(64):  # battery swaps take room beyond the flight: widen until covered
+        if covers(hi):
+            break
+        hi *= 2.0
+    else:
         return 0.0
     lo = 0.0
     while hi - lo > 1e-12 * hi:
@@ -109,7 +114,8 @@ def reach(graph: Graph, prio=None, shares=(0.0, 0.25, 0.5, 0.75, 1.0)) -> float:
     home move a0 each way along u. Minimising over how the rows are flown gives
     ``F_k >= c_k L_k + beta_k Y_k + gamma_k a0``, ``c_k = min((f + s)/2, f + a_up)``
     (:func:`_wind_rates`). In metres of row, every UAV alike: a budget
-    ``min(T - d_k, limit) / c_k`` and a reach ``mu Y + g a0``, ``mu = min_k beta_k / c_k``,
+    ``flight_budget(T - d_k) / c_k`` (the flight limit and battery swaps,
+    :func:`~cppmodel.routing.sorties.flight_budget`) and a reach ``mu Y + g a0``, ``mu = min_k beta_k / c_k``,
     ``g = min_k gamma_k / c_k``. Relax to rows divisible among UAVs: an exchange argument
     shows that the UAV with the largest budget should take the farthest rows and as much
     of them as it can, and so on (greedy); T is the least value at which the greedy
@@ -158,5 +164,5 @@ def _mixed(length: np.ndarray, reach_m: np.ndarray, oab_m: np.ndarray, c: np.nda
     mix matters where the rows' ends lie far along the rows' direction from the launch
     point (combs, bays), which the reach across does not see.
     """
-    return max(_greedy_bound(lam * length, lam * reach_m + (1.0 - lam) * oab_m, c, d, graph.max_flight_time_min)
+    return max(_greedy_bound(lam * length, lam * reach_m + (1.0 - lam) * oab_m, c, d, graph)
                for lam in lams)

@@ -49,6 +49,26 @@ def cut_sorties(graph: Graph, k: int, seq: Seq) -> list[Seq] | None:
     return [list(seq[i:j]) for i, j in reversed(cuts)]
 
 
+def flight_budget(graph: Graph, room):
+    """The most flight (minutes, in one go) a UAV can fly when ``room`` minutes follow its launch delay.
+
+    Without a flight limit, ``room``; with one and no battery swaps, ``min(room, limit)``.
+    With swaps ``s``: flying rows in n sorties takes at least their flight F in one go (the
+    straight leg between two rows is never slower than landing between them), each sortie
+    at most ``limit``, and n - 1 swaps, so ``F <= min(n limit, room - s (n - 1))``; the best
+    n is the floor of ``(room + s) / (limit + s)`` or one more. Nondecreasing in ``room``,
+    as the bisections of :mod:`cppmodel.bounds` need. Elementwise on arrays.
+    """
+    room = np.asarray(room, dtype=float)
+    lim, swap = graph.max_flight_time_min, graph.battery_swap_min
+    if lim is None:
+        return room
+    if swap is None:
+        return np.minimum(room, lim)
+    n = np.maximum(1.0, np.floor((room + swap) / (lim + swap)))
+    return np.maximum(np.minimum(n * lim, room - swap * (n - 1)), np.minimum((n + 1) * lim, room - swap * n))
+
+
 def _alone(graph: Graph, k: int) -> Graph:
     """A one-UAV graph of UAV k (its airspeed, no delay) for the separable piece terms."""
     from dataclasses import replace

@@ -199,3 +199,67 @@ def test_cut_sorties_is_optimal_for_its_order(seed):
     assert all(g.flight(0, part) <= lim + 1e-9 for part in cut)
     cost = sum(g.flight(0, part) for part in cut) + swap * (len(cut) - 1)
     assert cost == pytest.approx(_best_cut_by_brute_force(g, seq, lim, swap), rel=1e-12)
+
+
+def test_flight_budget_is_the_best_sortie_count():
+    """flight_budget(room) = max over sortie counts n of min(n limit, room - (n - 1) swap), and grows with room."""
+    import numpy as np
+
+    from cppmodel.routing.sorties import flight_budget
+
+    g = replace(graph_of(rows_instance(ROWS, uavs=1, max_flight=7.0)), battery_swap_min=3.0)
+    rooms = np.linspace(0.0, 80.0, 801)
+    want = [max(min(n * 7.0, r - 3.0 * (n - 1)) for n in range(1, 30)) for r in rooms]
+    got = flight_budget(g, rooms)
+    assert got == pytest.approx(want, abs=1e-12) and (np.diff(got) >= -1e-12).all()
+    assert flight_budget(replace(g, battery_swap_min=None), rooms) == pytest.approx(np.minimum(rooms, 7.0))
+
+
+def _sortie_optimum(g):
+    """The optimum with sorties by brute force: every assignment of rows to UAVs, every order and
+    direction of each UAV's rows, each cut into sorties optimally (cut_sorties, itself brute-forced)."""
+    import math
+
+    from cppmodel.routing.sorties import cut_sorties
+
+    R, M = g.n_rows, g.uavs
+    best_of = {}
+
+    def time_of(k, rows):
+        if not rows:
+            return 0.0
+        key = (k, rows)
+        if key not in best_of:
+            best = math.inf
+            for perm in itertools.permutations(rows):
+                for dirs in itertools.product((False, True), repeat=len(perm)):
+                    cut = cut_sorties(g, k, list(zip(perm, dirs)))
+                    if cut is not None:
+                        best = min(best, sum(g.flight(k, p) for p in cut) + g.battery_swap_min * (len(cut) - 1))
+            best_of[key] = best + g.delay(k + 1)
+        return best_of[key]
+
+    return min(max(time_of(k, tuple(r for r in range(R) if a[r] == k)) for k in range(M))
+               for a in itertools.product(range(M), repeat=R))
+
+
+@pytest.mark.parametrize("seed", range(10))
+def test_bounds_with_sorties_below_the_sortie_optimum(seed):
+    """With a flight limit and battery swaps, each bound (counting sorties and swaps) stays at or
+    below the brute-force optimum with sorties, and never below the one-battery bound."""
+    import numpy as np
+
+    from cppmodel.bounds import lower_bound, out_and_back, reach, workload
+
+    rng = np.random.default_rng(seed)
+    n, m = int(rng.integers(3, 6)), int(rng.integers(1, 3))
+    rows = [((100.0 + float(x), 150.0 * i + 100.0), (100.0 + float(x) + float(ln), 150.0 * i + 100.0))
+            for i, (x, ln) in enumerate(zip(rng.uniform(0, 300, n), rng.uniform(400, 1500, n)))]
+    g0 = graph_of(rows_instance(rows, uavs=m, operators=1))
+    alone = max(g0.flight(0, [(r, False)]) for r in range(n))
+    lim = float(rng.uniform(1.0, 2.0)) * alone
+    g = replace(g0, max_flight_time_min=lim, battery_swap_min=float(rng.uniform(1.0, 8.0)))
+    best = _sortie_optimum(g)
+    for bound in (out_and_back, workload, reach):
+        assert bound(g) <= best * (1 + 1e-9), bound.__name__
+    assert lower_bound(g)[0] >= lower_bound(replace(g, max_flight_time_min=None))[0] - 1e-9
