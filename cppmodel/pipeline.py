@@ -80,7 +80,7 @@ def run(inst: Instance, method: str, cfg: Config | None = None, *, seed: int = 0
         plan = no_plan(instance=inst.name, method=method, status="infeasible", message=why)
         return Run(inst, sweep, graph, plan, rule)
     plan = m.solve(problem, params, budget, seed).with_(method=method)
-    if plan.has_routes and plan.bound_min is None:
+    if plan.has_routes and (plan.bound_min is None or m.kind == "milp"):
         plan = with_proven_bound(plan, problem, cfg)
     if sorties and plan.has_routes:
         plan = in_sorties(plan, graph, problem.prio)
@@ -121,6 +121,11 @@ def with_proven_bound(plan: Plan, problem: Problem, cfg: Config) -> Plan:
     :func:`cppmodel.bounds.lower_bound` (farthest row out and back, workload, reach
     across the rows), O(R log R). ``stats["bound_from"]`` names the source. The status
     stays ``feasible``.
+
+    A MILP plan keeps its solver's bound where that is better (``bound_from`` is then
+    ``solver``); otherwise the solver's own is kept as ``stats["solver_bound_min"]`` (the
+    formulation's strength, which ``benchmarks/bench_models.py`` reports), so the plans
+    of every solver follow one rule, whether the solver reports a bound or not.
     """
     from cppmodel.bounds import lower_bound
     from cppmodel.methods.exact import solve_exact, too_big
@@ -128,12 +133,16 @@ def with_proven_bound(plan: Plan, problem: Problem, cfg: Config) -> Plan:
     if plan.makespan_min is None or plan.makespan_min <= 0:
         return plan
     ex = registry.params_for(registry.get("exact"), cfg)
+    found = None
     if problem.graph.n_rows <= ex.max_rows and not too_big(problem.graph, ex, problem.prio):
         best = solve_exact(problem.graph, prio=problem.prio, params=ex)
         if best.has_routes:
-            return plan.with_(bound_min=best.makespan_min, gap=relative_gap(plan.makespan_min, best.makespan_min),
-                              stats={**plan.stats, "bound_from": best.method})
-    bound, name = lower_bound(problem.graph, problem.prio)
+            found = best.makespan_min, best.method
+    bound, name = found or lower_bound(problem.graph, problem.prio)
+    if plan.bound_min is not None:  # a solver's bound
+        if plan.bound_min >= bound:
+            return plan.with_(stats={**plan.stats, "bound_from": "solver"})
+        plan = plan.with_(stats={**plan.stats, "solver_bound_min": plan.bound_min})
     if plan.makespan_min < bound <= plan.makespan_min * (1 + 1e-9):
         bound = plan.makespan_min  # equal up to rounding: the plan is optimal
     return plan.with_(bound_min=bound, gap=relative_gap(plan.makespan_min, bound),

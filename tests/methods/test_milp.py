@@ -197,7 +197,8 @@ def test_pyomo_solve_priority_model_on_cppmodel_dat(tmp_path):
 
 
 def test_warm_start_gives_the_exact_incumbent_at_once():
-    """With milp.warm_start HiGHS starts from the DP's plan: stopped at 1 s it is feasible, optimal value, gap > 0."""
+    """With milp.warm_start HiGHS starts from the DP's plan: stopped at 1 s it is feasible, optimal value, its
+    own bound below it; the plan's bound is the DP's optimum (one rule for every solver), the solver's kept."""
     from cppmodel.config import Config, SolverConfig
     from cppmodel.pipeline import run
 
@@ -205,9 +206,11 @@ def test_warm_start_gives_the_exact_incumbent_at_once():
     cfg = Config(solver=SolverConfig(time_limit_s=1.0), sections={"milp": {"warm_start": True}})
     plan = run(inst, "milp", cfg).plan
     # proving this one takes HiGHS well over 10 s here: at 1 s it must stop feasible, with a gap
-    assert plan.status == "feasible" and plan.gap is not None and plan.gap > 0
-    assert plan.bound_min < plan.makespan_min
-    assert plan.makespan_min == pytest.approx(solve_exact(graph_of(inst)).makespan_min, abs=1e-6)
+    assert plan.status == "feasible" and plan.stats["solver_bound_min"] < plan.makespan_min
+    best = solve_exact(graph_of(inst)).makespan_min
+    assert plan.makespan_min == pytest.approx(best, abs=1e-6)
+    assert plan.bound_min == pytest.approx(best, abs=1e-9) and plan.stats["bound_from"] == "exact"
+    assert plan.gap == pytest.approx(0.0, abs=1e-9)
 
 
 def spy_on_solve(monkeypatch):
@@ -347,3 +350,16 @@ def test_a_model_too_big_to_build_within_the_limit_is_not_built():
     plan = solve_milp(graph, _replace(CFG, time_limit_s=1.0))
     assert plan.status == "no_solution" and "building them alone takes" in plan.message
     assert _time.perf_counter() - t0 < 5
+
+
+def test_a_proven_milp_keeps_its_solver_bound():
+    """Solved to optimality, the MILP plan's bound is the solver's own (bound_from 'solver'), equal to
+    the DP's optimum; the DP is only the bound where it proves more than the solver did."""
+    from cppmodel.config import Config
+    from cppmodel.pipeline import run
+
+    inst = load_instance(DATA / "tiny_rows3.toml")
+    plan = run(inst, "milp", Config()).plan
+    assert plan.status == "optimal" and plan.stats["bound_from"] == "solver"
+    assert "solver_bound_min" not in plan.stats
+    assert plan.bound_min == pytest.approx(solve_exact(graph_of(inst)).makespan_min, rel=1e-5)
