@@ -117,7 +117,9 @@ TAIL = ["# [wind]                            # a steady wind (meteorological)",
         "# priority = 1                      # 1 first; distinct positive integers",
         "", "[options]",
         "sweep = \"auto\"                      # auto | calipers | degrees | rows | length | cells "
-        "(instances/README.md)"]
+        "(instances/README.md)",
+        "target_rule = \"footprint\"             # a target's row is the one whose strip images it "
+        "(\"paper\": the paper's nearest turning point, whose detections can be nominal)"]
 
 
 def write_instance_toml(area_file: str | os.PathLike, launch_lonlat: tuple[float, float], *,

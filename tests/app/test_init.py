@@ -60,6 +60,16 @@ def test_keys_are_documented_inline(tmp_path):
     assert 'sweep = "auto"' in text
 
 
+def test_targets_on_a_real_area_use_the_footprint_rule(tmp_path):
+    """init writes target_rule = "footprint", so a target's detection is where its row's strip images it
+    (the paper's rule, the reader's default for its islands, can pick a row that passes far away)."""
+    out = tmp_path / "x.toml"
+    text = write_instance_toml(GEO / "sand_cay.geojson", LAUNCH, instance_path=out)
+    out.write_text(text)
+    assert tomllib.loads(text)["options"]["target_rule"] == "footprint"
+    assert load_instance(out).target_rule == "footprint"
+
+
 def test_eq1_camera_instead_of_a_footprint(tmp_path):
     """With a sensor width and focal length the file gives eq 1's inputs; the footprint follows."""
     text = write_instance_toml(GEO / "sand_cay.geojson", LAUNCH, instance_path=tmp_path / "x.toml",
