@@ -9,6 +9,9 @@ file's plan that fails it (an edited model) becomes ``no_solution`` with the rea
 
 from __future__ import annotations
 
+import threading
+import time
+
 from dataclasses import dataclass, replace
 
 from cppmodel.area.geometry import Sweep, generate_rows
@@ -59,9 +62,23 @@ def run(inst: Instance, method: str, cfg: Config | None = None, *, seed: int = 0
     """
     cfg = cfg or Config()
     m = registry.get(method)
+    sweep_s = 0.0
     if sweep is None:
         check_size(inst, cfg.limits.max_rows)
-        sweep = generate_rows(inst)
+        note = None
+        if progress is not None and _decomposes(inst):  # said only if it lasts
+            note = threading.Timer(2.0, progress, (f"choosing the sweep ({inst.sweep}): the area is concave, so its "
+                                                   "cell decompositions are tried (a minute on a detailed "
+                                                   "coastline; --time-limit starts after it)",))
+            note.daemon = True
+            note.start()
+        t0 = time.perf_counter()
+        try:
+            sweep = generate_rows(inst)
+        finally:
+            if note is not None:
+                note.cancel()
+        sweep_s = time.perf_counter() - t0
     if m.dense:
         check_dense(len(sweep.rows), inst.fleet.uavs, method, cfg.limits.max_dense_mb)
     graph = graph_of(inst, sweep.rows)
@@ -85,9 +102,19 @@ def run(inst: Instance, method: str, cfg: Config | None = None, *, seed: int = 0
     if sorties and plan.has_routes:
         plan = in_sorties(plan, graph, problem.prio)
     plan = _checked(plan, m, graph, problem.prio)
+    if sweep_s:
+        plan = plan.with_(stats={**plan.stats, "sweep_seconds": round(sweep_s, 3)})
     if plan.has_routes and inst.targets:
         plan = plan.with_(targets=target_reports(inst, sweep.rows, graph, plan, rule, sweep.footprint_m))
     return Run(inst, sweep, graph, plan, rule)
+
+
+def _decomposes(inst: Instance) -> bool:
+    """Whether choosing the rows will try cell decompositions (the slow part of the sweep)."""
+    from cppmodel.area.geometry import area_polygon
+    from cppmodel.area.sweeps import is_convex
+
+    return inst.rows is None and inst.sweep in ("auto", "cells") and not is_convex(area_polygon(inst))
 
 
 def _checked(plan: Plan, m: Method, graph: Graph, prio) -> Plan:

@@ -103,7 +103,9 @@ def summary(run: Run) -> str:
     gap = "-" if p.gap is None else f"{100 * p.gap:.3f} %"
     bound = "-" if p.bound_min is None else f"{p.bound_min:.4f}"
     lines.append(f"status {p.status}   makespan {p.makespan_min:.4f} min   bound {bound}   gap {gap}   "
-                 f"solve {p.solve_seconds:.3f} s")
+                 f"solve {p.solve_seconds:.3f} s"
+                 + (f" (choosing the rows: {p.stats['sweep_seconds']:.1f} s)" if p.stats.get("sweep_seconds", 0) >= 0.1
+                    else ""))
     lines.append(f"{'UAV':>4} {'delay':>7} {'flight':>8} {'time':>8}  rows (r = flown end -> start)")
     for u in p.uavs:
         rows = " ".join(f"{r}{'r' if v else ''}" for r, v in zip(u.rows, u.reversed)) or "(not used)"

@@ -55,54 +55,68 @@ def candidate_angles(poly: Polygon) -> list[float]:
 def score_angles(poly: Polygon, angles: list[float], footprint_m: float, overlap: float) -> np.ndarray:
     """Rows, row length, sweep lines, spacing and flight at each angle: ``(len(angles), 5)``.
 
-    Segments are counted as :func:`cppmodel.area.lines.sweep_lines` cuts them, all
-    angles in one vectorised clip. The flight (:func:`flight_m`) is filled in where every
-    line is one row (the rows then form one chain in line order), NaN elsewhere.
+    Segments are counted as :func:`cppmodel.area.lines.sweep_lines` cuts them
+    (:func:`_inside_spans`). The flight (:func:`flight_m`) is filled in where every line
+    is one row (the rows then form one chain in line order), NaN elsewhere.
     """
     hull = np.asarray(poly.convex_hull.exterior.coords)[:-1]
     pts = np.asarray(poly.exterior.coords)
-    coords, owner, frames, meta = [], [], [], []
+    rings = [np.asarray(r.coords) for r in (poly.exterior, *poly.interiors)]
+    out = np.full((len(angles), 5), np.nan)
     for i, a in enumerate(angles):
         u, n = direction(a)
         n_lines, d = row_count_and_spacing(width_at(hull, a), footprint_m, overlap)
-        pmin = float((pts @ n).min())
-        along = pts @ u
-        t0, t1 = float(along.min()) - 1.0, float(along.max()) + 1.0
-        o = pmin + d / 2 + np.arange(n_lines) * d
-        coords.append(np.stack([o[:, None] * n + t0 * u, o[:, None] * n + t1 * u], axis=1))
-        owner.append(np.full(n_lines, i))
-        frames.append((u, n, o))
-        meta.append((n_lines, d))
-    owner = np.concatenate(owner)
-    clipped = shapely.intersection(shapely.linestrings(np.concatenate(coords)), poly)
-    parts, idx = shapely.get_parts(clipped, return_index=True)
+        o = float((pts @ n).min()) + d / 2 + np.arange(n_lines) * d
+        line_of, ta, tb = _inside_spans(poly, rings, u, n, o)
+        keep = tb - ta > MIN_SEGMENT_M
+        line_of, ta, tb = line_of[keep], ta[keep], tb[keep]
+        per_line = np.bincount(line_of, minlength=n_lines)
+        out[i, :4] = len(line_of), float((tb - ta).sum()), n_lines, d
+        if len(line_of) and np.all(per_line == 1):
+            p, q = o[:, None] * n + ta[:, None] * u, o[:, None] * n + tb[:, None] * u
+            out[i, 4] = flight_m([Row(tuple(x), tuple(y)) for x, y in zip(p.tolist(), q.tolist())])
+    return out
+
+
+def _inside_spans(poly: Polygon, rings: list[np.ndarray], u: np.ndarray, n: np.ndarray,
+                  o: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Where the lines ``p.n = o_j`` run inside ``poly``: (line index, start, end along u), by line then start.
+
+    A scanline over every ring's edges (the even-odd rule, so holes cut the lines), in
+    numpy: the same spans as clipping with GEOS, many times faster, which the
+    cell decomposition's hundreds of candidate unions need. Where a line passes within
+    a hair of a vertex the crossings there are ambiguous, and GEOS clips that angle.
+    """
+    p = np.concatenate([r[:-1] for r in rings])
+    q = np.concatenate([r[1:] for r in rings])
+    y0, y1, x0, x1 = p @ n, q @ n, p @ u, q @ u
+    scale = max(1.0, float(np.abs(p).max()))
+    if len(o) and float(np.abs(y0[:, None] - o[None, :]).min()) <= 1e-9 * scale:
+        return _geos_spans(poly, u, n, o)
+    lo, hi = np.minimum(y0, y1), np.maximum(y0, y1)
+    cross = (lo[:, None] < o[None, :]) & (o[None, :] < hi[:, None])
+    slope = np.where(y1 != y0, (x1 - x0) / np.where(y1 != y0, y1 - y0, 1.0), 0.0)
+    t = np.where(cross, x0[:, None] + (o[None, :] - y0[:, None]) * slope[:, None], np.inf)
+    t.sort(axis=0)
+    pairs = cross.sum(axis=0) // 2
+    k = int(pairs.max(initial=0))
+    valid = (np.arange(k)[:, None] < pairs[None, :]).T  # (lines, k): line-major, then by start
+    ta, tb = t[0:2 * k:2].T[valid], t[1:2 * k:2].T[valid]
+    return np.nonzero(valid)[0], ta, tb
+
+
+def _geos_spans(poly: Polygon, u: np.ndarray, n: np.ndarray, o: np.ndarray):
+    """:func:`_inside_spans` by GEOS (lines through a vertex): each part's extent along u."""
+    t0, t1 = (lambda a: (float(a.min()) - 1.0, float(a.max()) + 1.0))(np.asarray(poly.exterior.coords) @ u)
+    lines = shapely.linestrings(np.stack([o[:, None] * n + t0 * u, o[:, None] * n + t1 * u], axis=1))
+    parts, idx = shapely.get_parts(shapely.intersection(lines, poly), return_index=True)
     parts, sub = shapely.get_parts(parts, return_index=True)
     idx = idx[sub]
-    lengths = shapely.length(parts)
-    keep = lengths > MIN_SEGMENT_M
-    line_of, lengths = idx[keep], lengths[keep]
-    out = np.full((len(angles), 5), np.nan)
-    out[:, 0] = np.bincount(owner[line_of], minlength=len(angles))
-    out[:, 1] = np.bincount(owner[line_of], weights=lengths, minlength=len(angles))
-    out[:, 2:4] = np.asarray(meta)
-    per_line = np.bincount(line_of, minlength=len(owner))
-    if not len(line_of):
-        return out
-    # each kept part's extent along its angle's u
-    xy, ci = shapely.get_coordinates(parts[keep], return_index=True)
-    us = np.asarray([f[0] for f in frames])[owner[line_of]]
-    proj = np.einsum("ij,ij->i", xy, us[ci])
-    starts = np.searchsorted(ci, np.arange(len(line_of)))
-    ta, tb = np.minimum.reduceat(proj, starts), np.maximum.reduceat(proj, starts)
-    part_of_line = np.concatenate([[0], np.cumsum(per_line)[:-1]])
-    first = np.concatenate([[0], np.cumsum(out[:, 2])[:-1]]).astype(int)
-    for i, (u, n, o) in enumerate(frames):
-        if np.all(per_line[first[i]:first[i] + len(o)] == 1):
-            k = part_of_line[first[i]:first[i] + len(o)]
-            a = o[:, None] * n + ta[k][:, None] * u
-            b = o[:, None] * n + tb[k][:, None] * u
-            out[i, 4] = flight_m([Row(tuple(p), tuple(q)) for p, q in zip(a.tolist(), b.tolist())])
-    return out
+    spans = [(int(j), float(c.min()), float(c.max())) for j, part in zip(idx, parts)
+             for c in [shapely.get_coordinates(part) @ u] if len(c)]
+    spans.sort()
+    arr = np.asarray(spans, dtype=float).reshape(-1, 3)
+    return arr[:, 0].astype(int), arr[:, 1], arr[:, 2]
 
 
 def best_rows(poly: Polygon, footprint_m: float, overlap: float) -> Lines:

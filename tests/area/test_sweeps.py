@@ -224,3 +224,45 @@ def test_the_peer_counts_swaths_like_fields2cover():
     bay = F2C.min_swaths(Polygon(CONCAVE["bay"]), L, C)
     assert (bay["angle_deg"], bay["swaths"]) == (90.0, 9)
     assert F2C.min_swaths(Polygon([(0, 0), (800, 0), (800, 800), (0, 800)]), L, C)["swaths"] == 10
+
+
+def _star(rng: random.Random, hole: bool) -> Polygon:
+    """A random star-shaped (often concave) polygon of 5-30 vertices, maybe with a hole."""
+    k = rng.randint(5, 30)
+    angles = sorted(rng.uniform(0, 2 * math.pi) for _ in range(k))
+    poly = Polygon([(r * math.cos(a), r * math.sin(a)) for a, r in ((a, rng.uniform(300, 2000)) for a in angles)])
+    inner = Point(rng.uniform(-100, 100), rng.uniform(-100, 100)).buffer(rng.uniform(50, 250), 3)
+    if hole and poly.is_valid and poly.contains(inner):
+        poly = Polygon(poly.exterior.coords, [inner.exterior.coords])
+    return poly
+
+
+@pytest.mark.parametrize("seed", range(8))
+def test_scanline_spans_equal_geos_clipping(seed):
+    """The scanline that scores every candidate angle finds the spans GEOS's clipping finds, holes
+    included, on random concave areas; and an L whose notch corner lies on a line goes to GEOS."""
+    import numpy as np
+
+    from cppmodel.area.frame import direction
+    from cppmodel.area.sweeps import _geos_spans, _inside_spans
+
+    rng = random.Random(seed)
+    checked = 0
+    for _ in range(20):
+        poly = _star(rng, hole=rng.random() < 0.5)
+        if not poly.is_valid:
+            continue
+        rings = [np.asarray(r.coords) for r in (poly.exterior, *poly.interiors)]
+        u, n = direction(rng.uniform(0, 180))
+        y = np.asarray(poly.exterior.coords) @ n
+        o = np.linspace(y.min() + 1.0, y.max() - 1.0, rng.randint(5, 60))
+        fast, geos = _inside_spans(poly, rings, u, n, o), _geos_spans(poly, u, n, o)
+        assert np.array_equal(fast[0], geos[0])
+        assert np.allclose(fast[1], geos[1], rtol=0, atol=1e-6) and np.allclose(fast[2], geos[2], rtol=0, atol=1e-6)
+        checked += 1
+    assert checked >= 10
+    ell = Polygon([(0, 0), (1000, 0), (1000, 375), (600, 375), (600, 675), (1000, 675), (1000, 1050), (0, 1050)])
+    o = np.array([75.0, 375.0, 675.0])  # two lines along the notch's edges
+    rings = [np.asarray(ell.exterior.coords)]
+    got, want = _inside_spans(ell, rings, *direction(0.0), o), _geos_spans(ell, *direction(0.0), o)
+    assert all(np.array_equal(a, b) for a, b in zip(got, want))
