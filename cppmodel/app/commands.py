@@ -155,7 +155,7 @@ def _write_solve_outputs(args, inst, result, d: dict, origin) -> None:
     if args.export and result.plan.has_routes:
         from cppmodel.app.export import export_plan
 
-        export_plan(d, args.export, args.out or ".", origin=origin, altitude_m=args.altitude)
+        export_plan(d, args.export, args.out or ".", origin=origin, altitude_m=args.altitude, say=_note)
 
 
 def cmd_evaluate(args) -> int:
@@ -237,6 +237,10 @@ def _origin(text: str | None):
     return lon, lat
 
 
+def _note(line: str) -> None:
+    print(f"cppmodel: {line}", file=sys.stderr)
+
+
 def cmd_export(args) -> int:
     from cppmodel.app.export import export_plan
     from cppmodel.app.io import check_output_dir
@@ -244,7 +248,7 @@ def cmd_export(args) -> int:
 
     check_output_dir(args.out, "--out")
     paths = export_plan(read_plan(args.plan), args.format, args.out, origin=_origin(args.origin),
-                        altitude_m=args.altitude)
+                        altitude_m=args.altitude, say=_note)
     for p in paths:
         print(p)
     return 0

@@ -393,3 +393,20 @@ def test_no_temporary_files_are_left(tmp_path):
     for fmt in ("qgc", "wpl", "kml", "geojson"):
         paths |= set(export_plan(cay_plan(), fmt, tmp_path))
     assert set(tmp_path.iterdir()) == paths
+
+
+def test_a_second_export_removes_the_missions_it_does_not_fly(tmp_path):
+    """Exporting a plan with fewer UAVs (or sorties) into a folder that holds an earlier export
+    under the same name removes the earlier UAVs' missions, says so, and leaves other files alone."""
+    plan = cay_plan()
+    (first,) = [p for p in export_plan(plan, "qgc", tmp_path) if p.name.endswith("_uav2.plan")]
+    other = tmp_path / "notes_uav9.plan"
+    other.write_text("{}")  # not this export's name: kept
+    fewer = copy.deepcopy(plan)
+    fewer["uavs"][1].update(route=[], rows=[], reversed=[], time_min=0.0, flight_min=0.0, launch_delay_min=0.0)
+    lines = []
+    written = export_plan(fewer, "qgc", tmp_path, say=lines.append)
+    assert [p.name for p in written] == [first.name.replace("_uav2", "_uav1")]
+    assert not first.exists() and other.exists() and sorted(p.name for p in tmp_path.iterdir()) == sorted(
+        [written[0].name, other.name])
+    assert len(lines) == 1 and first.name in lines[0]

@@ -8,6 +8,7 @@ draws an exported GeoJSON file, so the picture shows what was exported.
 
 from __future__ import annotations
 
+import re
 from pathlib import Path
 
 from cppmodel.app import io as cio
@@ -23,7 +24,7 @@ __all__ = ["FORMATS", "colour", "export_plan", "plot_geojson"]
 
 def export_plan(plan: dict, fmt: str, out_dir, *, origin: tuple[float, float] | None = None,
                 altitude_m: float | None = None, plan_name: str | None = None,
-                firmware: str = "px4", check: bool = True) -> list[Path]:
+                firmware: str = "px4", check: bool = True, say=None) -> list[Path]:
     """Write a solved plan as mission files for ground stations or map viewers.
 
     Parameters
@@ -45,6 +46,10 @@ def export_plan(plan: dict, fmt: str, out_dir, *, origin: tuple[float, float] | 
     check : bool
         Refuse a plan that :func:`cppmodel.plans.planfile.verify_plan` rejects (edited,
         without routes, failing the checker). Only tests of the format writers turn it off.
+    say : callable, optional
+        Gets one line per mission file of an earlier export under the same stem that this
+        plan does not write (a UAV or sortie it does not fly): such files are removed, so
+        that the folder holds only this plan's missions.
 
     Returns
     -------
@@ -71,10 +76,24 @@ def export_plan(plan: dict, fmt: str, out_dir, *, origin: tuple[float, float] | 
             raise PlanRejected(f"plan {name} cannot become a mission: " + "; ".join(problems) + ".")
     m = Mission(plan, origin, altitude_m, plan_name)
     out = Path(out_dir)
-    if fmt == "qgc":
-        return [cio.write_json(out / f"{m.stem}_{sfx}.plan", qgc(m, u, firmware)) for sfx, u in missions(m)]
-    if fmt == "wpl":
-        return [cio.write_text(out / f"{m.stem}_{sfx}.waypoints", wpl(m, u)) for sfx, u in missions(m)]
+    if fmt in ("qgc", "wpl"):
+        ext = ".plan" if fmt == "qgc" else ".waypoints"
+        paths = [cio.write_json(out / f"{m.stem}_{sfx}{ext}", qgc(m, u, firmware)) if fmt == "qgc" else
+                 cio.write_text(out / f"{m.stem}_{sfx}{ext}", wpl(m, u)) for sfx, u in missions(m)]
+        for old in stale_missions(out, m.stem, ext, paths):  # after the new ones are whole
+            old.unlink()
+            if say is not None:
+                say(f"removed {old}, a mission of an earlier export under this name that this plan does not fly")
+        return paths
     if fmt == "kml":
         return [cio.write_text(out / f"{m.stem}.kml", kml(m))]
     return [cio.write_json(out / f"{m.stem}.geojson", geojson(m))]
+
+
+def stale_missions(out: Path, stem: str, ext: str, written: list[Path]) -> list[Path]:
+    """Files in ``out`` named as this export names its missions (``STEM_uavK[_sortieJ]EXT``) but not written now."""
+    if not out.is_dir():
+        return []
+    pattern = re.compile(re.escape(stem) + r"_uav\d+(_sortie\d+)?" + re.escape(ext) + "$")
+    keep = {p.name for p in written}
+    return sorted(p for p in out.iterdir() if p.is_file() and p.name not in keep and pattern.fullmatch(p.name))
