@@ -151,7 +151,7 @@ def _write_solve_outputs(args, inst, result, d: dict, origin) -> None:
         if result.plan.has_routes:
             from cppmodel.app.webmap import write_map
 
-            write_map(result, out / f"{stem}.html")  # readable offline: no tiles, scripts inlined
+            write_map(result, out / f"{stem}.html")  # readable offline: inline SVG and CSS, no script, no tiles
     if args.export and result.plan.has_routes:
         from cppmodel.app.export import export_plan
 
