@@ -176,6 +176,29 @@ def with_proven_bound(plan: Plan, problem: Problem, cfg: Config) -> Plan:
                       stats={**plan.stats, "bound_from": name})
 
 
+RESPLIT_MAX_ROWS = 3000  # the sortie-aware re-split is O(L^2 / M) per bisection step
+
+
+def _resplit_in_sorties(graph: Graph, sorties: list) -> tuple[list, float] | None:
+    """The UAVs' rows end to end cut again with their sorties and swaps counted
+    (:func:`cppmodel.routing.sorties.split_in_sorties`), each block cut into sorties: the
+    new sorties and the old makespan, or None where that is no shorter."""
+    from cppmodel.routing.sorties import cut_sorties, split_in_sorties
+
+    def makespan(cuts) -> float:
+        return max((graph.delay(k + 1) + sum(graph.flight(k, s) for s in c) + graph.battery_swap_min * (len(c) - 1)
+                    for k, c in enumerate(cuts) if c), default=0.0)
+
+    found = split_in_sorties(graph, [x for cut in sorties for s in cut for x in s])
+    if found is None:
+        return None
+    cuts = [cut_sorties(graph, k, block) for k, block in enumerate(found[1])]
+    old = makespan(sorties)
+    if any(c is None for c in cuts) or makespan(cuts) >= old - 1e-9:
+        return None
+    return cuts, old
+
+
 def in_sorties(plan: Plan, graph: Graph, prio=None) -> Plan:
     """A plan made without the flight limit, each UAV's rows cut into sorties that keep it.
 
@@ -183,7 +206,9 @@ def in_sorties(plan: Plan, graph: Graph, prio=None) -> Plan:
     ``battery_swap_min`` per landing. Its bound (the relaxed problem's) stays valid, and
     where sorties were needed it is raised to the cheap bounds that count the sorties and
     swaps each UAV's flight needs (:func:`cppmodel.routing.sorties.flight_budget`); such a
-    plan is no longer proven optimal (``feasible``, gap from the better bound).
+    plan is no longer proven optimal (``feasible``, gap from the better bound). Without
+    targets the UAVs' shares are then cut again with the swaps counted, where that is
+    shorter (``stats.sortie_resplit_from_min`` is the makespan before).
     """
     from cppmodel.plans.plan import make_plan
     from cppmodel.routing.sorties import cut_sorties, worst_row
@@ -206,6 +231,11 @@ def in_sorties(plan: Plan, graph: Graph, prio=None) -> Plan:
     from cppmodel.bounds import lower_bound
 
     bound, stats = plan.bound_min, dict(plan.stats)
+    if prio is None and graph.n_rows <= RESPLIT_MAX_ROWS:  # targets first fixes who flies what first
+        again = _resplit_in_sorties(graph, sorties)
+        if again is not None:
+            sorties, stats["sortie_resplit_from_min"] = again
+            n = [len(s) for s in sorties]
     counted, name = lower_bound(graph, prio)
     if bound is None or counted > bound:
         bound, stats["bound_from"] = counted, f"{name} with sorties"

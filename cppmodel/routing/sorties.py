@@ -49,6 +49,56 @@ def cut_sorties(graph: Graph, k: int, seq: Seq) -> list[Seq] | None:
     return [list(seq[i:j]) for i, j in reversed(cuts)]
 
 
+def split_in_sorties(graph: Graph, seq: Seq) -> tuple[float, list[Seq]] | None:
+    """The rows ``seq`` (all UAVs' routes end to end, in launch order) cut again into one block per
+    UAV, each block's time counted with its sorties and swaps: (makespan, blocks); None if none fits.
+
+    A method plans as if one battery flew everything, so its cut between UAVs ignores the
+    swaps; here UAV k's block ``[i, j)`` costs ``d_k + g_k(j)``, ``g_k`` the sortie DP of
+    :func:`cut_sorties` over the block (flights from :func:`piece_terms`, separable in
+    their ends). For a makespan Z each UAV in turn takes rows while its time stays
+    within Z (adding a row never shortens the best sorties of a block: the triangle
+    inequality); bisection on Z. About L^2 / M numbers per step, vectorised per row.
+    """
+    lim, swap = graph.max_flight_time_min, graph.battery_swap_min or 0.0
+    codes = np.asarray(encode(seq))
+    L, M = len(codes), graph.uavs
+    if not L or lim is None:
+        return None
+    from dataclasses import replace
+
+    a, b = piece_terms(replace(graph, max_flight_time_min=None), codes)
+    d = np.array([graph.delay(k + 1) for k in range(M)])
+    a0 = a - d[:, None]  # a sortie's flight from cut i to cut j: a0[k, i] + b[k, j]
+
+    def cut(Z: float) -> list[tuple[int, int] | None] | None:
+        i, pieces = 0, []
+        for k in range(M):
+            g, j = np.full(L + 1, np.inf), i + 1
+            g[i] = -swap  # the first sortie needs no swap before it
+            while j <= L:
+                fits = a0[k, i:j] + b[k, j] <= lim + 1e-9
+                if not fits.any():
+                    break
+                best = float((g[i:j][fits] + swap + a0[k, i:j][fits]).min()) + b[k, j]
+                if d[k] + best > Z:
+                    break
+                g[j], j = best, j + 1
+            pieces.append((i, j - 1) if j - 1 > i else None)
+            i = max(i, j - 1)
+        return pieces if i >= L else None
+
+    hi = float(d.max() + (a0.max(initial=0.0) + b[:, 1:].max() + swap) * L) + 1.0
+    if cut(hi) is None:
+        return None
+    lo = 0.0
+    while hi - lo > 1e-9 * hi:
+        mid = 0.5 * (lo + hi)
+        lo, hi = (lo, mid) if cut(mid) is not None else (mid, hi)
+    pieces = cut(hi)
+    return hi, [list(seq[p[0]:p[1]]) if p else [] for p in pieces]
+
+
 def flight_budget(graph: Graph, room):
     """The most flight (minutes, in one go) a UAV can fly when ``room`` minutes follow its launch delay.
 

@@ -263,3 +263,61 @@ def test_bounds_with_sorties_below_the_sortie_optimum(seed):
     for bound in (out_and_back, workload, reach):
         assert bound(g) <= best * (1 + 1e-9), bound.__name__
     assert lower_bound(g)[0] >= lower_bound(replace(g, max_flight_time_min=None))[0] - 1e-9
+
+
+@pytest.mark.parametrize("seed", range(12))
+def test_split_in_sorties_is_the_best_contiguous_split(seed):
+    """For a fixed order of rows, split_in_sorties's makespan is the least over every way of giving
+    consecutive blocks to the UAVs in launch order, each block's time counted with its best sorties."""
+    import math
+
+    import numpy as np
+
+    from cppmodel.routing.sorties import split_in_sorties
+
+    rng = np.random.default_rng(seed)
+    n, m = int(rng.integers(3, 8)), int(rng.integers(2, 4))
+    rows = [((100.0 + float(x), 150.0 * i + 100.0), (100.0 + float(x) + float(ln), 150.0 * i + 100.0))
+            for i, (x, ln) in enumerate(zip(rng.uniform(0, 300, n), rng.uniform(400, 1500, n)))]
+    g0 = graph_of(rows_instance(rows, uavs=m, operators=int(rng.integers(1, 3))))
+    alone = max(g0.flight(0, [(r, False)]) for r in range(n))
+    g = replace(g0, max_flight_time_min=float(rng.uniform(1.0, 2.5)) * alone,
+                battery_swap_min=float(rng.uniform(0.5, 6.0)))
+    seq = [(int(r), bool(v)) for r, v in zip(rng.permutation(n), rng.integers(0, 2, n))]
+
+    def block_time(k, block):
+        if not block:
+            return 0.0
+        cut = cut_sorties(g, k, block)
+        return g.delay(k + 1) + sum(g.flight(k, s) for s in cut) + g.battery_swap_min * (len(cut) - 1)
+
+    best = math.inf
+    for cuts in itertools.combinations_with_replacement(range(n + 1), m - 1):
+        bounds = (0, *cuts, n)
+        best = min(best, max(block_time(k, seq[bounds[k]:bounds[k + 1]]) for k in range(m)))
+    found = split_in_sorties(g, seq)
+    assert found is not None and [x for b in found[1] for x in b] == seq
+    assert max(block_time(k, b) for k, b in enumerate(found[1])) == pytest.approx(best, rel=1e-6)
+    assert found[0] == pytest.approx(best, rel=1e-6)
+
+
+def test_sorties_without_targets_are_cut_again_with_the_swaps():
+    """exact plans as if one battery flew all; its cut into sorties is then cut again between the
+    UAVs with the swaps counted where that is shorter (several minutes on these), and passes the checker."""
+    import numpy as np
+
+    from conftest import parallel_rows
+
+    shorter = 0
+    for seed in range(12):
+        rng = np.random.default_rng(seed)
+        inst = rows_instance(parallel_rows(rng, int(rng.integers(8, 12))), uavs=int(rng.integers(2, 4)),
+                             operators=1, max_flight=float(rng.uniform(6, 12)))
+        inst = replace(inst, fleet=replace(inst.fleet, battery_swap_min=float(rng.uniform(2, 8))))
+        r = run(inst, "exact")
+        assert plan_problems(r.plan, r.graph) == []
+        before = r.plan.stats.get("sortie_resplit_from_min")
+        if before is not None:
+            assert r.plan.makespan_min < before - 1e-9 and r.plan.bound_min <= r.plan.makespan_min
+            shorter += 1
+    assert shorter >= 2
