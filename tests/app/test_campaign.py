@@ -315,3 +315,14 @@ def test_a_bad_family_writes_no_instance(tmp_path):
     with pytest.raises(InputError, match="distinct name"):
         _families(g, tmp_path)
     assert not (tmp_path / "instances").exists()
+
+
+def test_the_example_grid_expands(tmp_path):
+    """instances/bench_example.toml, the README's example of every grid key, is a valid grid: each
+    island and generated instance with each fleet and method, stochastic ones per seed."""
+    tasks = expand_grid(ROOT / "instances" / "bench_example.toml", tmp_path)
+    instances = {t.name for t in tasks}
+    assert len(instances) == 1 + 2 * 2 and {t.method for t in tasks} == {"exact", "fast", "aco"}
+    assert len(tasks) == len(instances) * 2 * (1 + 2 + 2)  # fleets x (exact + 2 seeds of fast and aco)
+    assert all(t.config["aco"]["ants"] == 8 for t in tasks if t.method == "aco")
+    assert len(list((tmp_path / "instances").glob("*.toml"))) == 4
