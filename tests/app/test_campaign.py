@@ -248,6 +248,8 @@ def test_report(campaign, tmp_path):
     s = pd.read_csv(out / "summary.csv")
     assert s.tasks.sum() == 32 and set(s.method) == {"exact", "uniform", "gd"} and set(s.rows) == {3, 4, 5, 6}
     assert s[s.method == "exact"].above_best.eq(0).all()
+    assert not s.duplicated(["config", "method", "rows", "uavs", "operators"]).any()  # fleets apart, not averaged
+    assert len(set(zip(s.uavs, s.operators))) > 1
     shutil.copy(out / "results.csv", tmp_path / "results.csv")
     assert len(report(tmp_path)) == 3
 

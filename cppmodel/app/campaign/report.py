@@ -48,13 +48,13 @@ def _read_results(path: Path) -> pd.DataFrame:
 
 
 def summarize(frame: pd.DataFrame) -> pd.DataFrame:
-    """Per config, method and size (rows): tasks, failures and the medians of the results.
+    """Per config, method, size (rows) and fleet: tasks, failures and the medians of the results.
 
     ``above_best`` is a makespan's excess over the best one of its instance and fleet in
     the campaign (0.05: 5 % longer); ``gap`` is the plan's own, against its proven bound.
     """
     f = _quality(frame)
-    return f.groupby(["config", "method", "rows"], dropna=False).agg(
+    return f.groupby(["config", "method", "rows", "uavs", "operators"], dropna=False).agg(
         tasks=("key", "size"), failed=("failed", "sum"), makespan_min=("makespan_min", "median"),
         gap=("gap", "median"), above_best=("above_best", "median"), wall_seconds=("wall_seconds", "median"),
         solve_seconds=("solve_seconds", "median"), peak_mb=("peak_mb", "max")).reset_index()
