@@ -72,6 +72,7 @@ def _solve(sub) -> None:
     s.add_argument("--json", action="store_true", help="one JSON object on stdout")
     s.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
     s.add_argument("--out", help="folder for the plan JSON and the turning-point CSV")
+    s.add_argument("--figure", action="store_true", help="also draw the plan as DIR/<instance>_<method>.png (with --out)")
     s.add_argument("--export", choices=FORMATS, help="also export the mission")
     s.add_argument("--origin", help="LON,LAT of a metric instance's (0, 0), for --export")
     s.add_argument("--altitude", type=float, help="flight altitude in metres for --export (default: the instance's)")

@@ -80,6 +80,8 @@ def cmd_solve(args) -> int:
                              f"method {args.method} takes none.")
     if args.out is not None and not str(args.out).strip():
         raise InputError("--out needs a folder name, got an empty one.")
+    if args.figure and not args.out:
+        raise InputError("--figure draws the plan into the --out folder; give --out DIR as well.")
     _positive_flags(args, "time_limit", "iterations", "altitude")
     if args.out:
         from cppmodel.app.io import check_output_dir
@@ -152,10 +154,28 @@ def _write_solve_outputs(args, inst, result, d: dict, origin) -> None:
             from cppmodel.app.webmap import write_map
 
             write_map(result, out / f"{stem}.html")  # readable offline: inline SVG and CSS, no script, no tiles
+        if args.figure and result.plan.has_routes:
+            _draw(result, out / f"{stem}.png")
     if args.export and result.plan.has_routes:
         from cppmodel.app.export import export_plan
 
         export_plan(d, args.export, args.out or ".", origin=origin, altitude_m=args.altitude, say=_note)
+
+
+def _draw(result, path: Path) -> None:
+    """The plan on its area (:func:`cppmodel.app.plotting.plot_plan`) as a PNG, written whole."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from cppmodel.app.io import write_figure
+    from cppmodel.app.plotting import plot_plan
+
+    fig, ax = plt.subplots(figsize=(8, 6))
+    plot_plan(result, ax)
+    write_figure(path, fig)
+    plt.close(fig)
 
 
 def cmd_evaluate(args) -> int:

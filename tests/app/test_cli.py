@@ -275,3 +275,14 @@ def test_dat_to_stdout_and_file(tmp_path):
     out = tmp_path / "x.dat"
     assert cli("dat", DATA / "tiny_rows3.toml", "-o", out).returncode == 0
     assert "param M := 2 ;" in out.read_text()
+
+
+def test_solve_draws_the_plan_with_figure(tmp_path):
+    """--figure writes the plan's picture as a PNG beside the JSON; without --out it is refused in one line."""
+    proc = cli("solve", INSTANCES / "hongxiu.toml", "--out", tmp_path, "--figure")
+    assert proc.returncode == 0, proc.stderr
+    png = tmp_path / "hongxiu_auto.png"
+    head = png.read_bytes()[:24]
+    width, height = int.from_bytes(head[16:20], "big"), int.from_bytes(head[20:24], "big")
+    assert head[:8] == b"\x89PNG\r\n\x1a\n" and width > 400 and height > 200
+    assert_one_line_error(cli("solve", INSTANCES / "hongxiu.toml", "--figure"), "--out")
