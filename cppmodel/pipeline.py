@@ -179,17 +179,21 @@ def with_proven_bound(plan: Plan, problem: Problem, cfg: Config) -> Plan:
 RESPLIT_MAX_ROWS = 3000  # the sortie-aware re-split is O(L^2 / M) per bisection step
 
 
-def _resplit_in_sorties(graph: Graph, sorties: list) -> tuple[list, float] | None:
+def _resplit_in_sorties(graph: Graph, sorties: list, prio=None) -> tuple[list, float] | None:
     """The UAVs' rows end to end cut again with their sorties and swaps counted
     (:func:`cppmodel.routing.sorties.split_in_sorties`), each block cut into sorties: the
-    new sorties and the old makespan, or None where that is no shorter."""
+    new sorties and the old makespan, or None where that is no shorter. With targets
+    each UAV keeps its target rows, first (its heads); the other rows move."""
     from cppmodel.routing.sorties import cut_sorties, split_in_sorties
 
     def makespan(cuts) -> float:
         return max((graph.delay(k + 1) + sum(graph.flight(k, s) for s in c) + graph.battery_swap_min * (len(c) - 1)
                     for k, c in enumerate(cuts) if c), default=0.0)
 
-    found = split_in_sorties(graph, [x for cut in sorties for s in cut for x in s])
+    seqs = [[x for s in cut for x in s] for cut in sorties]
+    targets = set(prio.rows) if prio is not None else set()
+    heads = [seq[:next((i for i, (r, _) in enumerate(seq) if r not in targets), len(seq))] for seq in seqs]
+    found = split_in_sorties(graph, [x for seq, hd in zip(seqs, heads) for x in seq[len(hd):]], heads)
     if found is None:
         return None
     cuts = [cut_sorties(graph, k, block) for k, block in enumerate(found[1])]
@@ -206,9 +210,9 @@ def in_sorties(plan: Plan, graph: Graph, prio=None) -> Plan:
     ``battery_swap_min`` per landing. Its bound (the relaxed problem's) stays valid, and
     where sorties were needed it is raised to the cheap bounds that count the sorties and
     swaps each UAV's flight needs (:func:`cppmodel.routing.sorties.flight_budget`); such a
-    plan is no longer proven optimal (``feasible``, gap from the better bound). Without
-    targets the UAVs' shares are then cut again with the swaps counted, where that is
-    shorter (``stats.sortie_resplit_from_min`` is the makespan before).
+    plan is no longer proven optimal (``feasible``, gap from the better bound). The UAVs'
+    shares are then cut again with the swaps counted, where that is shorter, each owner
+    keeping its target rows first (``stats.sortie_resplit_from_min``: the makespan before).
     """
     from cppmodel.plans.plan import make_plan
     from cppmodel.routing.sorties import cut_sorties, worst_row
@@ -231,8 +235,8 @@ def in_sorties(plan: Plan, graph: Graph, prio=None) -> Plan:
     from cppmodel.bounds import lower_bound
 
     bound, stats = plan.bound_min, dict(plan.stats)
-    if prio is None and graph.n_rows <= RESPLIT_MAX_ROWS:  # targets first fixes who flies what first
-        again = _resplit_in_sorties(graph, sorties)
+    if graph.n_rows <= RESPLIT_MAX_ROWS:
+        again = _resplit_in_sorties(graph, sorties, prio)
         if again is not None:
             sorties, stats["sortie_resplit_from_min"] = again
             n = [len(s) for s in sorties]

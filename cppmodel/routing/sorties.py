@@ -49,54 +49,74 @@ def cut_sorties(graph: Graph, k: int, seq: Seq) -> list[Seq] | None:
     return [list(seq[i:j]) for i, j in reversed(cuts)]
 
 
-def split_in_sorties(graph: Graph, seq: Seq) -> tuple[float, list[Seq]] | None:
+def split_in_sorties(graph: Graph, seq: Seq, heads: list[Seq] | None = None) -> tuple[float, list[Seq]] | None:
     """The rows ``seq`` (all UAVs' routes end to end, in launch order) cut again into one block per
-    UAV, each block's time counted with its sorties and swaps: (makespan, blocks); None if none fits.
+    UAV, each UAV's time counted with its sorties and swaps: (makespan, each UAV's rows); None if none fits.
 
     A method plans as if one battery flew everything, so its cut between UAVs ignores the
-    swaps; here UAV k's block ``[i, j)`` costs ``d_k + g_k(j)``, ``g_k`` the sortie DP of
-    :func:`cut_sorties` over the block (flights from :func:`piece_terms`, separable in
-    their ends). For a makespan Z each UAV in turn takes rows while its time stays
-    within Z (adding a row never shortens the best sorties of a block: the triangle
-    inequality); bisection on Z. About L^2 / M numbers per step, vectorised per row.
+    swaps; here UAV k flying ``heads[k]`` (its target rows, first; none by default) and
+    then the block ``seq[i:j]`` costs ``d_k + g_k(j)``, ``g_k`` the sortie DP of
+    :func:`cut_sorties` over those rows (flights from :func:`piece_terms`, separable in
+    their ends). For a makespan Z each UAV in turn takes rows while its time stays within
+    Z (adding a row never shortens the best sorties: the triangle inequality); bisection
+    on Z. About L^2 / M numbers per step, vectorised per row.
     """
-    lim, swap = graph.max_flight_time_min, graph.battery_swap_min or 0.0
-    codes = np.asarray(encode(seq))
-    L, M = len(codes), graph.uavs
-    if not L or lim is None:
-        return None
     from dataclasses import replace
 
-    a, b = piece_terms(replace(graph, max_flight_time_min=None), codes)
-    d = np.array([graph.delay(k + 1) for k in range(M)])
-    a0 = a - d[:, None]  # a sortie's flight from cut i to cut j: a0[k, i] + b[k, j]
+    lim, swap = graph.max_flight_time_min, graph.battery_swap_min or 0.0
+    L, M = len(seq), graph.uavs
+    heads = heads or [[] for _ in range(M)]
+    if not L or lim is None:
+        return None
+    free = replace(graph, max_flight_time_min=None)
+    a, b = piece_terms(free, np.asarray(encode(seq)))
+    a0 = a - np.array([graph.delay(k + 1) for k in range(M)])[:, None]  # flight from cut i to j: a0[i] + b[j]
+    memo: dict[tuple[int, int], tuple[np.ndarray, np.ndarray]] = {}
 
-    def cut(Z: float) -> list[tuple[int, int] | None] | None:
-        i, pieces = 0, []
+    def terms(k: int, i: int) -> tuple[np.ndarray, np.ndarray]:
+        """UAV k's a0 and b over its heads and then seq[i:] (cut points from 0)."""
+        if not heads[k]:
+            return a0[k, i:], b[k, i:]
+        if (k, i) not in memo:
+            ak, bk = piece_terms(_alone(free, k), np.asarray(encode(list(heads[k]) + list(seq[i:]))))
+            memo[k, i] = ak[0], bk[0]
+        return memo[k, i]
+
+    def cut(Z: float) -> list[int] | None:
+        """How many rows of seq each UAV takes at makespan Z, or None."""
+        i, taken = 0, []
         for k in range(M):
-            g, j = np.full(L + 1, np.inf), i + 1
-            g[i] = -swap  # the first sortie needs no swap before it
-            while j <= L:
-                fits = a0[k, i:j] + b[k, j] <= lim + 1e-9
+            h, (A, B) = len(heads[k]), terms(k, i)
+            g, j = np.full(len(B), np.inf), 1
+            g[0] = -swap  # the first sortie needs no swap before it
+            while j < len(B):
+                fits = A[:j] + B[j] <= lim + 1e-9
                 if not fits.any():
                     break
-                best = float((g[i:j][fits] + swap + a0[k, i:j][fits]).min()) + b[k, j]
-                if d[k] + best > Z:
+                best = float((g[:j][fits] + swap + A[:j][fits]).min()) + B[j]
+                if graph.delay(k + 1) + best > Z:
                     break
                 g[j], j = best, j + 1
-            pieces.append((i, j - 1) if j - 1 > i else None)
-            i = max(i, j - 1)
-        return pieces if i >= L else None
+            if j - 1 < h:
+                if h:
+                    return None  # its target rows alone take longer than Z
+            taken.append(max(0, j - 1 - h))
+            i += taken[-1]
+        return taken if i >= L else None
 
-    hi = float(d.max() + (a0.max(initial=0.0) + b[:, 1:].max() + swap) * L) + 1.0
+    hi = float(max(graph.delay(k + 1) for k in range(M)) + (np.abs(a0).max() + b[:, 1:].max() + swap) * (L + 1)
+               + sum(graph.flight(k, hd) + swap * len(hd) for k, hd in enumerate(heads))) + 1.0
     if cut(hi) is None:
         return None
     lo = 0.0
     while hi - lo > 1e-9 * hi:
         mid = 0.5 * (lo + hi)
         lo, hi = (lo, mid) if cut(mid) is not None else (mid, hi)
-    pieces = cut(hi)
-    return hi, [list(seq[p[0]:p[1]]) if p else [] for p in pieces]
+    taken, i, out = cut(hi), 0, []
+    for k, n in enumerate(taken):
+        out.append(list(heads[k]) + list(seq[i:i + n]))
+        i += n
+    return hi, out
 
 
 def flight_budget(graph: Graph, room):

@@ -265,10 +265,11 @@ def test_bounds_with_sorties_below_the_sortie_optimum(seed):
     assert lower_bound(g)[0] >= lower_bound(replace(g, max_flight_time_min=None))[0] - 1e-9
 
 
-@pytest.mark.parametrize("seed", range(12))
+@pytest.mark.parametrize("seed", range(16))
 def test_split_in_sorties_is_the_best_contiguous_split(seed):
     """For a fixed order of rows, split_in_sorties's makespan is the least over every way of giving
-    consecutive blocks to the UAVs in launch order, each block's time counted with its best sorties."""
+    consecutive blocks to the UAVs in launch order, each block's time counted with its best sorties;
+    on odd seeds some UAVs first fly target rows of their own (heads), which stay theirs and first."""
     import math
 
     import numpy as np
@@ -284,6 +285,12 @@ def test_split_in_sorties_is_the_best_contiguous_split(seed):
     g = replace(g0, max_flight_time_min=float(rng.uniform(1.0, 2.5)) * alone,
                 battery_swap_min=float(rng.uniform(0.5, 6.0)))
     seq = [(int(r), bool(v)) for r, v in zip(rng.permutation(n), rng.integers(0, 2, n))]
+    heads = [[] for _ in range(m)]
+    if seed % 2:  # the first rows of seq become heads of random UAVs
+        for x in seq[:2]:
+            heads[int(rng.integers(0, m))].append(x)
+        seq = seq[2:]
+    n = len(seq)
 
     def block_time(k, block):
         if not block:
@@ -294,9 +301,10 @@ def test_split_in_sorties_is_the_best_contiguous_split(seed):
     best = math.inf
     for cuts in itertools.combinations_with_replacement(range(n + 1), m - 1):
         bounds = (0, *cuts, n)
-        best = min(best, max(block_time(k, seq[bounds[k]:bounds[k + 1]]) for k in range(m)))
-    found = split_in_sorties(g, seq)
-    assert found is not None and [x for b in found[1] for x in b] == seq
+        best = min(best, max(block_time(k, heads[k] + seq[bounds[k]:bounds[k + 1]]) for k in range(m)))
+    found = split_in_sorties(g, seq, heads)
+    assert found is not None and [b[:len(h)] for b, h in zip(found[1], heads)] == heads
+    assert [x for b, h in zip(found[1], heads) for x in b[len(h):]] == seq
     assert max(block_time(k, b) for k, b in enumerate(found[1])) == pytest.approx(best, rel=1e-6)
     assert found[0] == pytest.approx(best, rel=1e-6)
 
@@ -321,3 +329,28 @@ def test_sorties_without_targets_are_cut_again_with_the_swaps():
             assert r.plan.makespan_min < before - 1e-9 and r.plan.bound_min <= r.plan.makespan_min
             shorter += 1
     assert shorter >= 2
+
+
+def test_targets_first_sorties_are_cut_again_keeping_each_owners_targets_first():
+    """With targets, priority-exact's plan in sorties is cut again with the swaps counted where that is
+    shorter, each owner still flying its target rows first (the pipeline checks targets-first too)."""
+    import numpy as np
+
+    from conftest import parallel_rows
+    from cppmodel.plans.targets import priority_rows, targets_first_ok
+
+    shorter = 0
+    for seed in range(8):
+        rng = np.random.default_rng(seed)
+        rows = parallel_rows(rng, int(rng.integers(8, 12)))
+        targets = [{"name": f"t{i}", "position": [(rows[r][0][0] + rows[r][1][0]) / 2, rows[r][0][1]],
+                    "priority": i + 1} for i, r in enumerate(rng.choice(len(rows), 2, replace=False))]
+        inst = rows_instance(rows, uavs=int(rng.integers(2, 4)), operators=1, max_flight=float(rng.uniform(6, 12)),
+                             targets=targets)
+        inst = replace(inst, fleet=replace(inst.fleet, battery_swap_min=float(rng.uniform(2, 8))))
+        r = run(inst, "priority-exact")
+        prio = priority_rows(inst, r.sweep.rows, r.rule, 3)
+        assert plan_problems(r.plan, r.graph) == [] and not targets_first_ok(r.plan, prio)
+        before = r.plan.stats.get("sortie_resplit_from_min")
+        shorter += before is not None and r.plan.makespan_min < before - 1e-9
+    assert shorter >= 1
