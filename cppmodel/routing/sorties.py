@@ -98,8 +98,7 @@ def split_in_sorties(graph: Graph, seq: Seq, heads: list[Seq] | None = None) -> 
                     break
                 g[j], j = best, j + 1
             if j - 1 < h:
-                if h:
-                    return None  # its target rows alone take longer than Z
+                return None  # its target rows alone take longer than Z
             taken.append(max(0, j - 1 - h))
             i += taken[-1]
         return taken if i >= L else None
