@@ -107,7 +107,8 @@ def _inside_spans(poly: Polygon, rings: list[np.ndarray], u: np.ndarray, n: np.n
 
 def _geos_spans(poly: Polygon, u: np.ndarray, n: np.ndarray, o: np.ndarray):
     """:func:`_inside_spans` by GEOS (lines through a vertex): each part's extent along u."""
-    t0, t1 = (lambda a: (float(a.min()) - 1.0, float(a.max()) + 1.0))(np.asarray(poly.exterior.coords) @ u)
+    along = np.asarray(poly.exterior.coords) @ u
+    t0, t1 = float(along.min()) - 1.0, float(along.max()) + 1.0
     lines = shapely.linestrings(np.stack([o[:, None] * n + t0 * u, o[:, None] * n + t1 * u], axis=1))
     parts, idx = shapely.get_parts(shapely.intersection(lines, poly), return_index=True)
     parts, sub = shapely.get_parts(parts, return_index=True)
