@@ -12,9 +12,9 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import pandas as pd  # noqa: E402
 
+from cppmodel.app.colours import PALETTE, uav_colour  # noqa: E402
 from cppmodel.pipeline import Run  # noqa: E402
 
-COLOURS = ["#d62728", "#2ca02c", "#1f77b4", "#ff7f0e", "#9467bd", "#8c564b", "#e377c2", "#17becf"]
 
 
 def plot_plan(run: Run, ax=None, title: str | None = None):
@@ -36,7 +36,7 @@ def plot_plan(run: Run, ax=None, title: str | None = None):
     for u in plan.uavs:
         if not u.route:
             continue
-        c = COLOURS[(u.uav - 1) % len(COLOURS)]
+        c = uav_colour(u.uav)
         pts = u.route
         ax.plot(*zip(*pts[1:-1]), color=c, lw=1.6, zorder=3,
                 label=f"UAV {u.uav}: {u.time_min:.2f} min (delay {u.launch_delay_min:g})")
@@ -66,7 +66,7 @@ def plot_uav_times(tsz_uav: pd.DataFrame, island: str, ax=None):
     d = tsz_uav[tsz_uav.island == island]
     d = d.assign(setting=d.method + "\n" + d.operators.astype(str) + " op/" + d.uavs.astype(str) + " UAV")
     piv = d.pivot_table(index="setting", columns="uav", values="time_min", aggfunc="first")
-    piv.plot.bar(ax=ax, color=COLOURS[: piv.shape[1]], rot=0, width=0.8)
+    piv.plot.bar(ax=ax, color=list(PALETTE[: piv.shape[1]]), rot=0, width=0.8)
     ax.set_ylabel("UAV time T_k (min)")
     ax.set_xlabel("")
     ax.set_title(f"{island}: per-UAV times (Fig. 11)")
@@ -96,7 +96,7 @@ def plot_ce(ce: pd.DataFrame, methods=("aco", "gd"), axes=None):
         piv = di.pivot_table(index="fleet", columns="method", values="ce", aggfunc="median")
         piv = piv.reindex([f"{o}/{u}" for u, o in order])[[m for m in methods if m in set(di.method)]]
         (100 * piv).plot.bar(ax=ax, rot=0, width=0.8, legend=False,
-                             color=COLOURS[2:2 + piv.shape[1]])
+                             color=list(PALETTE[2:2 + piv.shape[1]]))
         ax.axhline(0, color="black", lw=0.8)
         ax.set_title(isl, fontsize=9)
         ax.set_xlabel("operators / UAVs")

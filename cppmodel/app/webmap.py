@@ -18,9 +18,9 @@ import math
 import os
 from pathlib import Path
 
+from cppmodel.app.colours import uav_colour
 from cppmodel.pipeline import Run
 
-COLOURS = ["#d62728", "#2ca02c", "#1f77b4", "#ff7f0e", "#9467bd", "#8c564b", "#e377c2", "#17becf"]
 WIDTH, HEIGHT = 960, 640  # the SVG's size on screen (px); it scales with the window
 CSS = """
 body{font:14px/1.4 system-ui,sans-serif;margin:16px;color:#222;background:#fff}
@@ -79,7 +79,7 @@ def _route_svg(run: Run, f: _Frame) -> list[str]:
     for u in run.plan.uavs:
         if not u.route:
             continue
-        c = COLOURS[(u.uav - 1) % len(COLOURS)]
+        c = uav_colour(u.uav)
         pts = list(u.route)
         out.append(f'<g class="uav{u.uav}"><title>UAV {u.uav}: {u.time_min:.2f} min (delay '
                    f"{u.launch_delay_min:g}, flight {u.flight_min:.2f})</title>")
@@ -140,7 +140,7 @@ def _tables(run: Run) -> list[str]:
     out = ['<table><tr><th class="l">UAV</th><th>delay min</th><th>flight min</th><th>time min</th>'
            '<th class="l">rows (r: flown end to start)</th></tr>']
     for u in p.uavs:
-        c = COLOURS[(u.uav - 1) % len(COLOURS)]
+        c = uav_colour(u.uav)
         rows = " ".join(f"{r}{'r' if v else ''}" for r, v in zip(u.rows, u.reversed)) or "(not used)"
         out.append(f'<tr><td class="l"><span class="sw" style="background:{c}"></span> {u.uav}</td>'
                    f"<td>{u.launch_delay_min:.2f}</td><td>{u.flight_min:.2f}</td><td>{u.time_min:.2f}</td>"

@@ -410,3 +410,15 @@ def test_a_second_export_removes_the_missions_it_does_not_fly(tmp_path):
     assert not first.exists() and other.exists() and sorted(p.name for p in tmp_path.iterdir()) == sorted(
         [written[0].name, other.name])
     assert len(lines) == 1 and first.name in lines[0]
+
+
+def test_each_uav_has_one_colour_in_every_output(tmp_path):
+    """UAV k's route has the same colour in the GeoJSON export, the KML, the HTML map and the figure."""
+    from cppmodel.app.colours import uav_colour
+    from cppmodel.app.export.maps import colour
+
+    assert [colour(i) for i in range(12)] == [uav_colour(k) for k in range(1, 13)]
+    plan = cay_plan()
+    (path,) = export_plan(plan, "geojson", tmp_path)
+    strokes = [f["properties"]["stroke"] for f in features(path, "route")]
+    assert strokes == [uav_colour(u["uav"]) for u in plan["uavs"] if u["route"]]

@@ -16,7 +16,8 @@ from pathlib import Path
 import pytest
 
 from conftest import INSTANCES
-from cppmodel.app.webmap import COLOURS, map_html, write_map
+from cppmodel.app.colours import PALETTE
+from cppmodel.app.webmap import map_html, write_map
 from cppmodel.area.reader import parse_instance
 from cppmodel.pipeline import run
 from cppmodel.tables import read_toml
@@ -87,7 +88,7 @@ def test_chromium_renders_a_map_not_a_blank_page(windy_run, tmp_path):
     assert img.shape[:2] == (800, 1000)
     non_white = (img.sum(axis=2) < 3 * 245).mean()
     assert non_white > 0.15
-    colours = {tuple(int(c[i:i + 2], 16) for i in (1, 3, 5)) for c in COLOURS[:2]} | {(0xdc, 0xeb, 0xf5)}
+    colours = {tuple(int(c[i:i + 2], 16) for i in (1, 3, 5)) for c in PALETTE[:2]} | {(0xdc, 0xeb, 0xf5)}
     for rgb in colours:  # each UAV's route and the area's fill appear in the picture
         near = (np.abs(img - np.asarray(rgb)).sum(axis=2) < 40).sum()
         assert near > 100, rgb

@@ -9,18 +9,17 @@ from pathlib import Path
 from typing import Any
 
 from cppmodel.app import io as cio
+from cppmodel.app.colours import uav_colour
 from cppmodel.app.export.mission import Mission, Point, as_dict
 from cppmodel.errors import InputError
 
-PALETTE = ("#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd",
-           "#8c564b", "#e377c2", "#17becf", "#bcbd22", "#7f7f7f")
 KML_NS = "http://www.opengis.net/kml/2.2"
 DECIMALS = 9  # degrees; 1e-9 degree is about 0.1 mm
 
 
 def colour(uav_index: int) -> str:
-    """The ``#rrggbb`` colour of the UAV at 0-based position ``uav_index`` in the plan."""
-    return PALETTE[uav_index % len(PALETTE)]
+    """The ``#rrggbb`` colour of the UAV at 0-based position ``uav_index`` in the plan (:mod:`cppmodel.app.colours`)."""
+    return uav_colour(uav_index + 1)
 
 
 def _sub(parent: ET.Element, tag: str, text: str | None = None, **attrib: str) -> ET.Element:
