@@ -286,3 +286,17 @@ def test_solve_draws_the_plan_with_figure(tmp_path):
     width, height = int.from_bytes(head[16:20], "big"), int.from_bytes(head[20:24], "big")
     assert head[:8] == b"\x89PNG\r\n\x1a\n" and width > 400 and height > 200
     assert_one_line_error(cli("solve", INSTANCES / "hongxiu.toml", "--figure"), "--out")
+
+
+def test_turning_points_of_a_lonlat_plan_keep_their_precision(tmp_path):
+    """A lon/lat plan's turning_points.csv holds the route's points to 1e-9 degrees (about 0.1 mm):
+    6 decimals, as for metres, would move them by up to 5 cm."""
+    import pandas as pd
+
+    d, proc = cli_json("solve", INSTANCES / "geo" / "sand_cay_lonlat.toml", "--out", tmp_path)
+    assert proc.returncode == 0, proc.stderr
+    (csv,) = tmp_path.glob("*_turning_points.csv")
+    tp = pd.read_csv(csv)
+    route = [p for u in d["uavs"] for p in u["route"][1:-1] if p != d["launch"]]
+    assert len(tp) == len(route)
+    assert max(max(abs(x - p[0]), abs(y - p[1])) for x, y, p in zip(tp.x, tp.y, route)) <= 6e-10
