@@ -137,14 +137,17 @@ def _decor_svg(run: Run, f: _Frame) -> list[str]:
 
 def _tables(run: Run) -> list[str]:
     p = run.plan
+    many = any(len(u.sorties) > 1 for u in p.uavs)  # a column of sorties only where some UAV lands between rows
     out = ['<table><tr><th class="l">UAV</th><th>delay min</th><th>flight min</th><th>time min</th>'
-           '<th class="l">rows (r: flown end to start)</th></tr>']
+           + ('<th class="l">sorties (flight min each)</th>' if many else "")
+           + '<th class="l">rows (r: flown end to start)</th></tr>']
     for u in p.uavs:
         c = uav_colour(u.uav)
         rows = " ".join(f"{r}{'r' if v else ''}" for r, v in zip(u.rows, u.reversed)) or "(not used)"
+        flights = ", ".join(f"{f:.2f}" for f in u.sorties) if len(u.sorties) > 1 else "1" if u.route else "-"
         out.append(f'<tr><td class="l"><span class="sw" style="background:{c}"></span> {u.uav}</td>'
                    f"<td>{u.launch_delay_min:.2f}</td><td>{u.flight_min:.2f}</td><td>{u.time_min:.2f}</td>"
-                   f'<td class="l">{rows}</td></tr>')
+                   + (f'<td class="l">{flights}</td>' if many else "") + f'<td class="l">{rows}</td></tr>')
     out.append("</table>")
     if p.targets:
         out.append('<table><tr><th class="l">target</th><th>priority</th><th>row</th><th>UAV</th>'

@@ -354,3 +354,19 @@ def test_targets_first_sorties_are_cut_again_keeping_each_owners_targets_first()
         before = r.plan.stats.get("sortie_resplit_from_min")
         shorter += before is not None and r.plan.makespan_min < before - 1e-9
     assert shorter >= 1
+
+
+def test_sorties_are_shown_in_the_map_and_the_geojson(tmp_path):
+    """The HTML map's table has a sorties column and the GeoJSON routes carry each UAV's sortie flights."""
+    d, proc = cli_json("solve", sortie_instance(tmp_path), "--method", "exact", "--out", tmp_path / "out")
+    assert proc.returncode == 0, proc.stderr
+    (page,) = (tmp_path / "out").glob("*.html")
+    flights = ", ".join(f"{f:.2f}" for f in d["uavs"][0]["sorties"])
+    assert "sorties (flight min each)" in page.read_text() and flights in page.read_text()
+    plan = tmp_path / "plan.json"
+    plan.write_text(json.dumps(d))
+    assert cli("export", plan, "--format", "geojson", "--out", tmp_path / "m", "--origin", "114.5,10.4",
+               "--altitude", "80").returncode == 0
+    (gj,) = (tmp_path / "m").glob("*.geojson")
+    routes = [f for f in json.loads(gj.read_text())["features"] if f["properties"].get("kind") == "route"]
+    assert routes[0]["properties"]["sorties"] == d["uavs"][0]["sorties"]

@@ -111,7 +111,7 @@ def geojson(m: Mission) -> dict:
         features.append(_feature("area", "Polygon", rings, name=m.plan.get("instance")))
     features += [_feature("row", "LineString", [pos(p) for p in seg], row=i) for i, seg in enumerate(m.rows)]
     for u in m.uavs:
-        props = {k: u.get(k) for k in ("launch_delay_min", "time_min", "flight_min", "rows")}
+        props = {k: u.get(k) for k in ("launch_delay_min", "time_min", "flight_min", "rows", "sorties")}
         features.append(_feature("route", "LineString", [pos(p) for p in u["lonlat"]], uav=u["uav"], **props,
                                  stroke=colour(u["index"]), **{"stroke-width": 3}))
     features.append(_feature("launch", "Point", pos(m.launch), name="launch"))
