@@ -177,14 +177,19 @@ def transitions_m(rows: list[Row] | tuple[Row, ...]) -> float:
 
     The better of the two directions of the first row; the launch legs are not counted.
     """
-    if len(rows) < 2:
+    return chain_m([r.start for r in rows], [r.end for r in rows])
+
+
+def chain_m(starts, ends) -> float:
+    """:func:`transitions_m` of the rows ``starts[i] -> ends[i]`` (point sequences, no Row objects)."""
+    if len(starts) < 2:
         return 0.0
     best = math.inf
-    for pos in (rows[0].end, rows[0].start):
+    for pos in (ends[0], starts[0]):
         total = 0.0
-        for r in rows[1:]:
-            ds, de = math.dist(pos, r.start), math.dist(pos, r.end)
+        for a, b in zip(starts[1:], ends[1:]):
+            ds, de = math.dist(pos, a), math.dist(pos, b)
             total += min(ds, de)
-            pos = r.end if ds <= de else r.start
+            pos = b if ds <= de else a
         best = min(best, total)
     return best

@@ -15,7 +15,7 @@ from shapely.geometry import Polygon
 from cppmodel.area.frame import Sweep, direction, min_width_direction, row_count_and_spacing, width_at
 from cppmodel.area.lines import MIN_SEGMENT_M, Lines, line_rows, sweep_lines
 from cppmodel.area.model import Row
-from cppmodel.area.order import chains, flatten, order_blocks, transitions_m
+from cppmodel.area.order import chain_m, chains, flatten, order_blocks, transitions_m
 
 MAX_EXACT = 12      # split-line angles whose flight best_length works out, in order of its bound
 AUTO_MARGIN = 0.005  # auto leaves eq 2's rows only for a flight 0.5 % shorter (or fewer rows than its cap)
@@ -72,9 +72,9 @@ def score_angles(poly: Polygon, angles: list[float], footprint_m: float, overlap
         line_of, ta, tb = line_of[keep], ta[keep], tb[keep]
         per_line = np.bincount(line_of, minlength=n_lines)
         out[i, :4] = len(line_of), float((tb - ta).sum()), n_lines, d
-        if len(line_of) and np.all(per_line == 1):
+        if len(line_of) and np.all(per_line == 1):  # flight_m of the one chain, without Row objects
             p, q = o[:, None] * n + ta[:, None] * u, o[:, None] * n + tb[:, None] * u
-            out[i, 4] = flight_m([Row(tuple(x), tuple(y)) for x, y in zip(p.tolist(), q.tolist())])
+            out[i, 4] = out[i, 1] + chain_m(p.tolist(), q.tolist())
     return out
 
 
