@@ -179,16 +179,12 @@ def with_proven_bound(plan: Plan, problem: Problem, cfg: Config) -> Plan:
 RESPLIT_MAX_ROWS = 3000  # the sortie-aware re-split is O(L^2 / M) per bisection step
 
 
-def _resplit_in_sorties(graph: Graph, sorties: list, prio=None) -> tuple[list, float] | None:
+def _resplit_in_sorties(graph: Graph, sorties: list, prio=None) -> list | None:
     """The UAVs' rows end to end cut again with their sorties and swaps counted
-    (:func:`cppmodel.routing.sorties.split_in_sorties`), each block cut into sorties: the
-    new sorties and the old makespan, or None where that is no shorter. With targets
-    each UAV keeps its target rows, first (its heads); the other rows move."""
+    (:func:`cppmodel.routing.sorties.split_in_sorties`), each block cut into sorties; None
+    if no split fits. With targets each UAV keeps its target rows, first (its heads); the
+    other rows move."""
     from cppmodel.routing.sorties import cut_sorties, split_in_sorties
-
-    def makespan(cuts) -> float:
-        return max((graph.delay(k + 1) + sum(graph.flight(k, s) for s in c) + graph.battery_swap_min * (len(c) - 1)
-                    for k, c in enumerate(cuts) if c), default=0.0)
 
     seqs = [[x for s in cut for x in s] for cut in sorties]
     targets = set(prio.rows) if prio is not None else set()
@@ -197,10 +193,7 @@ def _resplit_in_sorties(graph: Graph, sorties: list, prio=None) -> tuple[list, f
     if found is None:
         return None
     cuts = [cut_sorties(graph, k, block) for k, block in enumerate(found[1])]
-    old = makespan(sorties)
-    if any(c is None for c in cuts) or makespan(cuts) >= old - 1e-9:
-        return None
-    return cuts, old
+    return None if any(c is None for c in cuts) else cuts
 
 
 def in_sorties(plan: Plan, graph: Graph, prio=None) -> Plan:
@@ -235,10 +228,12 @@ def in_sorties(plan: Plan, graph: Graph, prio=None) -> Plan:
     from cppmodel.bounds import lower_bound
 
     bound, stats = plan.bound_min, dict(plan.stats)
-    if graph.n_rows <= RESPLIT_MAX_ROWS:
-        again = _resplit_in_sorties(graph, sorties, prio)
-        if again is not None:
-            sorties, stats["sortie_resplit_from_min"] = again
+    again = _resplit_in_sorties(graph, sorties, prio) if graph.n_rows <= RESPLIT_MAX_ROWS else None
+    if again is not None:
+        before = make_plan(graph, [], sorties=sorties, instance=plan.instance, method=plan.method).makespan_min
+        after = make_plan(graph, [], sorties=again, instance=plan.instance, method=plan.method).makespan_min
+        if after < before - 1e-9:
+            sorties, stats["sortie_resplit_from_min"] = again, before
             n = [len(s) for s in sorties]
     counted, name = lower_bound(graph, prio)
     if bound is None or counted > bound:

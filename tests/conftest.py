@@ -309,6 +309,15 @@ def appendix_b() -> dict:
     return json.loads(APPENDIX_B.read_text(encoding="utf-8"))
 
 
+def with_uav(plan, k, **changes):
+    """``plan`` with UAV k's (1-based) entry changed: the checker's tests break one field at a time."""
+    from dataclasses import replace
+
+    uavs = list(plan.uavs)
+    uavs[k - 1] = replace(uavs[k - 1], **changes)
+    return plan.with_(uavs=tuple(uavs))
+
+
 def graph_of(inst):
     """The graph of an instance's rows."""
     from cppmodel.area.geometry import generate_rows

@@ -164,13 +164,8 @@ def _write_solve_outputs(args, inst, result, d: dict, origin) -> None:
 
 def _draw(result, path: Path) -> None:
     """The plan on its area (:func:`cppmodel.app.plotting.plot_plan`) as a PNG, written whole."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
     from cppmodel.app.io import write_figure
-    from cppmodel.app.plotting import plot_plan
+    from cppmodel.app.plotting import plot_plan, plt  # plotting selects the Agg backend
 
     fig, ax = plt.subplots(figsize=(8, 6))
     plot_plan(result, ax)

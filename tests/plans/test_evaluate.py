@@ -7,7 +7,7 @@ from dataclasses import replace
 
 import pytest
 
-from conftest import DATA, INSTANCES, PRINTED, cli, cli_json, eq3_time, rows_instance
+from conftest import DATA, INSTANCES, PRINTED, cli, cli_json, eq3_time, rows_instance, with_uav
 from cppmodel.plans.checker import check_plan, plan_problems
 from cppmodel.errors import InputError, PlanError
 from cppmodel.plans.evaluate import evaluate
@@ -126,12 +126,6 @@ def tiny():
     return g, solve_exact(g)
 
 
-def _set_uav(plan, k, **changes):
-    uavs = list(plan.uavs)
-    uavs[k - 1] = replace(uavs[k - 1], **changes)
-    return plan.with_(uavs=tuple(uavs))
-
-
 def test_checker_accepts_the_exact_plan(tiny):
     """The control: the exact plan has no problems, and check_plan returns it."""
     g, plan = tiny
@@ -157,7 +151,7 @@ def test_checker_wrong_delay(tiny):
     """A launch delay other than t_s ceil(k/O) is reported, even when the time agrees with it."""
     g, plan = tiny
     u = next(u for u in plan.uavs if u.uav == 2 and u.used)
-    bad = _set_uav(plan, 2, launch_delay_min=2.0, time_min=u.flight_min + 2.0)
+    bad = with_uav(plan, 2, launch_delay_min=2.0, time_min=u.flight_min + 2.0)
     problems = plan_problems(bad, g)
     assert any("UAV 2's launch delay" in p for p in problems)
 
@@ -165,21 +159,21 @@ def test_checker_wrong_delay(tiny):
 def test_checker_wrong_time(tiny):
     """A UAV time that its route and delay do not give is reported."""
     g, plan = tiny
-    bad = _set_uav(plan, 1, time_min=plan.uavs[0].time_min + 0.5)
+    bad = with_uav(plan, 1, time_min=plan.uavs[0].time_min + 0.5)
     assert any("UAV 1's time" in p for p in plan_problems(bad, g))
 
 
 def test_checker_wrong_flight_time(tiny):
     """A flight time that the route's length does not give is reported."""
     g, plan = tiny
-    bad = _set_uav(plan, 1, flight_min=plan.uavs[0].flight_min * 0.9)
+    bad = with_uav(plan, 1, flight_min=plan.uavs[0].flight_min * 0.9)
     assert any("UAV 1's flight time" in p for p in plan_problems(bad, g))
 
 
 def test_checker_route_not_closed(tiny):
     """A route that does not return to the launch point is reported."""
     g, plan = tiny
-    bad = _set_uav(plan, 1, route=plan.uavs[0].route[:-1])
+    bad = with_uav(plan, 1, route=plan.uavs[0].route[:-1])
     assert any("does not start and end at the launch point" in p for p in plan_problems(bad, g))
 
 
@@ -203,7 +197,7 @@ def test_checker_leg_that_is_no_row(tiny):
     u = next(u for u in plan.uavs if len(u.rows) >= 2)
     route = list(u.route)
     route[2], route[3] = route[3], route[2]
-    bad = _set_uav(plan, u.uav, route=tuple(route))
+    bad = with_uav(plan, u.uav, route=tuple(route))
     assert any("which is no row" in p for p in plan_problems(bad, g))
 
 
@@ -211,7 +205,7 @@ def test_checker_rows_not_matching_route(tiny):
     """A UAV's row list that does not match its route is reported."""
     g, plan = tiny
     u = next(u for u in plan.uavs if u.used)
-    bad = _set_uav(plan, u.uav, reversed=tuple(not v for v in u.reversed))
+    bad = with_uav(plan, u.uav, reversed=tuple(not v for v in u.reversed))
     assert any("do not match its route" in p for p in plan_problems(bad, g))
 
 
@@ -221,9 +215,9 @@ def test_checker_sortie_of_no_whole_rows(tiny):
     g, plan = tiny
     u = next(u for u in plan.uavs if len(u.rows) >= 2)
     route = list(u.route)
-    odd = _set_uav(plan, u.uav, route=tuple(route[:-2] + route[-1:]))
+    odd = with_uav(plan, u.uav, route=tuple(route[:-2] + route[-1:]))
     assert any("an odd number of turning points" in p for p in plan_problems(odd, g))
-    empty = _set_uav(plan, u.uav, route=tuple(route[:1] + route[:1] + route[1:]))
+    empty = with_uav(plan, u.uav, route=tuple(route[:1] + route[:1] + route[1:]))
     assert any("a sortie with no turning points" in p for p in plan_problems(empty, g))
 
 

@@ -8,7 +8,7 @@ from dataclasses import replace
 
 import pytest
 
-from conftest import cli, cli_json, graph_of, route_length, rows_instance
+from conftest import cli, cli_json, graph_of, route_length, rows_instance, with_uav
 from cppmodel.pipeline import run
 from cppmodel.plans.checker import plan_problems
 from cppmodel.plans.plan import make_plan
@@ -78,12 +78,6 @@ def sortie_plan(tmp_path):
     return r.graph, r.plan
 
 
-def _with_uav(plan, k, **changes):
-    uavs = list(plan.uavs)
-    uavs[k - 1] = replace(uavs[k - 1], **changes)
-    return plan.with_(uavs=tuple(uavs))
-
-
 def test_checker_sortie_over_the_limit(sortie_plan):
     """One sortie longer than max_flight_time_min is reported by its number, though the whole plan is sorties."""
     g, plan = sortie_plan
@@ -98,7 +92,7 @@ def test_checker_sortie_times_not_the_routes(sortie_plan):
     """Reported sortie flights that the route's coordinates do not give are reported."""
     g, plan = sortie_plan
     u = plan.uavs[0]
-    bad = _with_uav(plan, 1, sorties=(u.sorties[0] + 0.5,) + tuple(u.sorties[1:]))
+    bad = with_uav(plan, 1, sorties=(u.sorties[0] + 0.5,) + tuple(u.sorties[1:]))
     assert any("UAV 1's sorties" in p and "are not its route's" in p for p in plan_problems(bad, g))
 
 
@@ -123,7 +117,7 @@ def test_checker_unused_uav_with_a_time(sortie_plan):
     plan = make_plan(g, [[(r, r % 2 == 1) for r in range(6)], []], instance="t", method="t")
     assert plan_problems(plan, g) == []
     assert any("UAV 2 has no route but rows or a time" in p
-               for p in plan_problems(_with_uav(plan, 2, time_min=1.0), g))
+               for p in plan_problems(with_uav(plan, 2, time_min=1.0), g))
 
 
 def test_export_writes_one_mission_per_sortie(tmp_path):
@@ -215,6 +209,11 @@ def test_flight_budget_is_the_best_sortie_count():
     assert flight_budget(replace(g, battery_swap_min=None), rooms) == pytest.approx(np.minimum(rooms, 7.0))
 
 
+def _time_in_sorties(g, k, cut):
+    """UAV k's (0-based) time flying the sorties ``cut``: its delay, every flight and the swaps between."""
+    return g.delay(k + 1) + sum(g.flight(k, s) for s in cut) + g.battery_swap_min * (len(cut) - 1)
+
+
 def _sortie_optimum(g):
     """The optimum with sorties by brute force: every assignment of rows to UAVs, every order and
     direction of each UAV's rows, each cut into sorties optimally (cut_sorties, itself brute-forced)."""
@@ -235,8 +234,8 @@ def _sortie_optimum(g):
                 for dirs in itertools.product((False, True), repeat=len(perm)):
                     cut = cut_sorties(g, k, list(zip(perm, dirs)))
                     if cut is not None:
-                        best = min(best, sum(g.flight(k, p) for p in cut) + g.battery_swap_min * (len(cut) - 1))
-            best_of[key] = best + g.delay(k + 1)
+                        best = min(best, _time_in_sorties(g, k, cut))
+            best_of[key] = best
         return best_of[key]
 
     return min(max(time_of(k, tuple(r for r in range(R) if a[r] == k)) for k in range(M))
@@ -293,10 +292,7 @@ def test_split_in_sorties_is_the_best_contiguous_split(seed):
     n = len(seq)
 
     def block_time(k, block):
-        if not block:
-            return 0.0
-        cut = cut_sorties(g, k, block)
-        return g.delay(k + 1) + sum(g.flight(k, s) for s in cut) + g.battery_swap_min * (len(cut) - 1)
+        return _time_in_sorties(g, k, cut_sorties(g, k, block)) if block else 0.0
 
     best = math.inf
     for cuts in itertools.combinations_with_replacement(range(n + 1), m - 1):
