@@ -24,7 +24,7 @@ import numpy as np
 from cppmodel.graph import Graph
 from cppmodel.bounds.reach import reach
 from cppmodel.routing.arcs import row_neighbours
-from cppmodel.routing.sorties import flight_budget
+from cppmodel.routing.sorties import flight_budget, sortie_flights
 from cppmodel.routing.split import row_out_and_back
 
 
@@ -109,7 +109,8 @@ def workload(graph: Graph, prio=None) -> float:
     flight limit (and battery swaps) ``F_k <= flight_budget(T - d_k)``
     (:func:`~cppmodel.routing.sorties.flight_budget`; sorties only add legs out and home,
     each at least the exit it replaces), so T_m is the least T with
-    ``sum_k flight_budget(T - d_k) >= W_m`` (bisection). O(R log R).
+    ``sum_k flight_budget(T - d_k) >= W_m`` (bisection). With battery swaps every sortie
+    flies out and home: :func:`_sortie_workload`. O(R log R).
     """
     M, R = graph.uavs, graph.n_rows
     legs = _legs(graph)
@@ -128,7 +129,38 @@ def workload(graph: Graph, prio=None) -> float:
             best = min(best, (w + d[:m].sum()) / m)
         elif graph.battery_swap_min is not None or w <= m * lim * (1 + 1e-12):
             best = min(best, _least_time(graph, w, d[:m]))
-    return float(best) if np.isfinite(best) else float(out_and_back(graph, prio))
+    if not np.isfinite(best):
+        return float(out_and_back(graph, prio))
+    if graph.battery_swap_min is not None and lim is not None:
+        best = max(best, _sortie_workload(graph, rows + x.sum(), ret, out, d))
+    return float(best)
+
+
+def _sortie_workload(graph: Graph, base: float, ret: np.ndarray, out: np.ndarray, d: np.ndarray) -> float:
+    """The workload bound counting a leg out and a leg home per sortie.
+
+    N sorties in all start at N distinct rows and end at N distinct rows, so their
+    flights add up to at least ``W(N) = base + ret[:N].sum() + out[:N].sum()`` (``base``:
+    the rows and their least exits, as in :func:`workload`). UAV k's sorties fly at most
+    :func:`~cppmodel.routing.sorties.sortie_flights` ``(T - d_k)`` one by one (they dominate
+    every schedule), so N sorties fly at most the N largest of those over the fleet: T
+    is feasible only if that sum reaches ``W(N)`` for some N (bisection on T; both sides
+    are computed for every N at once).
+    """
+    R = len(out)
+    legs = np.concatenate([[0.0], np.cumsum(ret + out)])
+
+    def covers(T: float) -> bool:
+        f = np.sort(sortie_flights(graph, T - d).ravel())[::-1][:R]
+        return bool((np.cumsum(f) >= (base + legs[1:len(f) + 1]) * (1 - 1e-12)).any())
+
+    lo, hi = 0.0, float(d.max()) + base + legs[-1] + 1.0
+    while not covers(hi):
+        hi = 2.0 * hi
+    while hi - lo > 1e-12 * hi:
+        mid = 0.5 * (lo + hi)
+        lo, hi = (lo, mid) if covers(mid) else (mid, hi)
+    return hi
 
 
 def _least_time(graph: Graph, work: float, d: np.ndarray) -> float:

@@ -11,7 +11,7 @@ import math
 import numpy as np
 
 from cppmodel.graph import Graph
-from cppmodel.routing.sorties import flight_budget
+from cppmodel.routing.sorties import sortie_flights
 from cppmodel.routing.split import row_out_and_back
 
 
@@ -63,16 +63,20 @@ def _wind_rates(v: float, wu: float, wn: float, share: float) -> tuple[float, fl
 
 def _greedy_bound(work: np.ndarray, reach_m: np.ndarray, per_uav: np.ndarray, d: np.ndarray,
                   graph: Graph) -> float:
-    """Least T at which UAVs with budgets flight_budget(T - d_k) / per_uav_k cover the work (greedy, bisection)."""
+    """Least T at which the UAVs' sorties, flights sortie_flights(T - d_k) / per_uav_k, cover the work (greedy, bisection).
+
+    Every sortie is a closed flight from the launch point and pays its own reach; a UAV
+    without battery swaps flies one sortie of ``min(T - d_k, limit)``.
+    """
     order = np.argsort(-reach_m, kind="stable")
     reach_m, work = reach_m[order], work[order]
     cum = np.concatenate([[0.0], np.cumsum(work)])
     R = len(work)
 
     def covers(T: float) -> bool:
-        f = flight_budget(graph, T - d)
+        f = sortie_flights(graph, T - d) / per_uav[:, None]
         done = 0.0
-        for b in np.sort(f / per_uav)[::-1]:
+        for b in np.sort(f[f > 0])[::-1]:
             i = min(int(np.searchsorted(cum, done, side="right")) - 1, R - 1)
             if b - reach_m[i] <= 0:
                 return False
@@ -113,15 +117,18 @@ def reach(graph: Graph, prio=None, shares=(0.0, 0.25, 0.5, 0.75, 1.0)) -> float:
     and when the launch point lies a0 off the span of every row's ends, the legs out and
     home move a0 each way along u. Minimising over how the rows are flown gives
     ``F_k >= c_k L_k + beta_k Y_k + gamma_k a0``, ``c_k = min((f + s)/2, f + a_up)``
-    (:func:`_wind_rates`). In metres of row, every UAV alike: a budget
-    ``flight_budget(T - d_k) / c_k`` (the flight limit and battery swaps,
-    :func:`~cppmodel.routing.sorties.flight_budget`) and a reach ``mu Y + g a0``, ``mu = min_k beta_k / c_k``,
-    ``g = min_k gamma_k / c_k``. Relax to rows divisible among UAVs: an exchange argument
-    shows that the UAV with the largest budget should take the farthest rows and as much
-    of them as it can, and so on (greedy); T is the least value at which the greedy
+    (:func:`_wind_rates`). The same holds for each sortie, a closed flight from the launch
+    point too. In metres of row, every UAV alike: a budget ``f / c_k`` per sortie of flight
+    f (UAV k's sorties: :func:`~cppmodel.routing.sorties.sortie_flights`, which dominate
+    every schedule within the flight limit and battery swaps) and a reach ``mu Y + g a0``,
+    ``mu = min_k beta_k / c_k``, ``g = min_k gamma_k / c_k``. Relax to rows divisible
+    among sorties: an exchange argument shows that the sortie with the largest budget
+    should take the farthest rows and as much of them as it can, and so on (greedy);
+    moving budget from a smaller sortie to a larger one never covers less, which is why
+    the dominating flights may stand in for any schedule. T is the least value at which the greedy
     covers every row (bisection). The best ``share`` (how much of the up-wind row time
-    the along coefficient buys back) on a grid is kept. O(R log R + M log R) per
-    bisection step. 0 when the rows are not parallel.
+    the along coefficient buys back) on a grid is kept. O(R log R + S log R) per
+    bisection step, S sorties. 0 when the rows are not parallel.
 
     Without wind P is the disc of radius 1/v and the same argument is sharper in metres:
     by Minkowski's inequality the transits of a route with moves ``(along_a, lat_a)`` are

@@ -138,6 +138,31 @@ def flight_budget(graph: Graph, room):
     return np.maximum(np.minimum(n * lim, room - swap * (n - 1)), np.minimum((n + 1) * lim, room - swap * n))
 
 
+def sortie_flights(graph: Graph, room) -> np.ndarray:
+    """The sorties' flights (minutes) that dominate every way a UAV can fly when ``room``
+    minutes follow its launch delay: ``(M, n)`` for ``M`` rooms, zeros where no sortie fits.
+
+    Full batteries, one after another: sortie i (0-based) flies
+    ``clip(room - i (limit + swap), 0, limit)``. Why every schedule is below it: n sorties of
+    flights ``f_1 >= ... >= f_n`` keep ``f_i <= limit`` and ``sum f <= room - (n - 1) swap``;
+    moving flight from a shorter sortie to a longer one (up to the limit) turns them into
+    full sorties and one partial, and the i-th of those is at most
+    ``min(limit, room - (n - 1) swap - (i - 1) limit) <= clip(room - (i - 1)(limit + swap), 0, limit)``
+    since ``n >= i``. Each sortie is a closed flight from the launch point, so every
+    per-route bound (:mod:`cppmodel.bounds.reach`) applies to each sortie. Without swaps,
+    one sortie of ``min(room, limit)``; without a limit, ``room``. Their sum over the
+    sorties is :func:`flight_budget`.
+    """
+    room = np.atleast_1d(np.asarray(room, dtype=float))
+    lim, swap = graph.max_flight_time_min, graph.battery_swap_min
+    if lim is None:
+        return np.maximum(room, 0.0)[:, None]
+    if swap is None:
+        return np.clip(room, 0.0, lim)[:, None]
+    n = int(max(1.0, np.floor((float(room.max()) + swap) / (lim + swap)) + 1))
+    return np.clip(room[:, None] - np.arange(n)[None, :] * (lim + swap), 0.0, lim)
+
+
 def _alone(graph: Graph, k: int) -> Graph:
     """A one-UAV graph of UAV k (its airspeed, no delay) for the separable piece terms."""
     from dataclasses import replace

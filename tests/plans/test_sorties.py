@@ -199,7 +199,7 @@ def test_flight_budget_is_the_best_sortie_count():
     """flight_budget(room) = max over sortie counts n of min(n limit, room - (n - 1) swap), and grows with room."""
     import numpy as np
 
-    from cppmodel.routing.sorties import flight_budget
+    from cppmodel.routing.sorties import flight_budget, sortie_flights
 
     g = replace(graph_of(rows_instance(ROWS, uavs=1, max_flight=7.0)), battery_swap_min=3.0)
     rooms = np.linspace(0.0, 80.0, 801)
@@ -207,6 +207,9 @@ def test_flight_budget_is_the_best_sortie_count():
     got = flight_budget(g, rooms)
     assert got == pytest.approx(want, abs=1e-12) and (np.diff(got) >= -1e-12).all()
     assert flight_budget(replace(g, battery_swap_min=None), rooms) == pytest.approx(np.minimum(rooms, 7.0))
+    flights = sortie_flights(g, rooms)  # full batteries one after another: the bounds' sorties
+    assert flights.sum(axis=1) == pytest.approx(want, abs=1e-9) and flights.max() <= 7.0
+    assert (np.diff(flights, axis=1) <= 1e-12).all() and (np.diff(flights, axis=0) >= -1e-12).all()
 
 
 def _time_in_sorties(g, k, cut):
@@ -242,7 +245,7 @@ def _sortie_optimum(g):
                for a in itertools.product(range(M), repeat=R))
 
 
-@pytest.mark.parametrize("seed", range(10))
+@pytest.mark.parametrize("seed", range(24))
 def test_bounds_with_sorties_below_the_sortie_optimum(seed):
     """With a flight limit and battery swaps, each bound (counting sorties and swaps) stays at or
     below the brute-force optimum with sorties, and never below the one-battery bound."""
@@ -262,6 +265,25 @@ def test_bounds_with_sorties_below_the_sortie_optimum(seed):
     for bound in (out_and_back, workload, reach):
         assert bound(g) <= best * (1 + 1e-9), bound.__name__
     assert lower_bound(g)[0] >= lower_bound(replace(g, max_flight_time_min=None))[0] - 1e-9
+
+
+def test_every_sortie_pays_its_way_out_and_home():
+    """Rows 3 km off the launch point, a battery that flies about two of them per sortie: every
+    sortie flies out and home, so the bounds count those legs once per sortie (by hand: n sorties
+    of at most the limit fly the rows L and n legs of at least 2 y_min, n >= L / (v limit - 2 y_min)),
+    and stay below the sortie optimum of the brute force."""
+    import math
+
+    from cppmodel.bounds import lower_bound, reach, workload
+
+    rows = [((0.0, 3000.0 + 150 * i), (1500.0, 3000.0 + 150 * i)) for i in range(5)]
+    g = replace(graph_of(rows_instance(rows, uavs=1, max_flight=12.0)), battery_swap_min=3.0)
+    v, lim, swap = float(g.airspeed[0]), 12.0, 3.0
+    length, climb = 5 * 1500.0, 2 * 3000.0
+    n = math.ceil(length / (v * lim - climb))
+    by_hand = g.delay(1) + (length + n * climb) / v + (n - 1) * swap
+    assert n == 3 and reach(g) >= by_hand - 1e-9 and workload(g) >= by_hand - 1e-9
+    assert lower_bound(g)[0] <= _sortie_optimum(g) * (1 + 1e-9)
 
 
 @pytest.mark.parametrize("seed", range(16))
