@@ -53,6 +53,7 @@ class Graph:
     max_flight_time_min: float | None = None
     wind: Point = (0.0, 0.0)      # metres per minute, the direction the air moves
     battery_swap_min: float | None = None  # ground time between sorties (None: one sortie each)
+    delays: tuple[float, ...] | None = None  # per-UAV launch delays instead of eq 3's (sorties as UAVs)
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "points", np.asarray(self.points, dtype=float))
@@ -144,7 +145,9 @@ class Graph:
         return float(self.arc_time(k, nodes[:-1], nodes[1:]).sum())
 
     def delay(self, k: int) -> float:
-        """Eq 3's launch delay of a *used* UAV k (1-based): ``t_s * ceil(k / O)``."""
+        """Eq 3's launch delay of a *used* UAV k (1-based): ``t_s * ceil(k / O)``, or ``delays[k - 1]``."""
+        if self.delays is not None:
+            return self.delays[k - 1]
         return self.setup_time_min * math.ceil(k / self.operators)
 
     # ------------------------------------------------------------------ Pyomo

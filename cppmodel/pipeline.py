@@ -100,7 +100,10 @@ def run(inst: Instance, method: str, cfg: Config | None = None, *, seed: int = 0
     if plan.has_routes and (plan.bound_min is None or m.kind == "milp"):
         plan = with_proven_bound(plan, problem, cfg)
     if sorties and plan.has_routes:
+        one_battery = plan
         plan = in_sorties(plan, graph, problem.prio)
+        if m.name in SORTIE_FLEET_METHODS and plan.has_routes:
+            plan = _sortie_fleet(plan, one_battery, problem, graph, cfg, budget, seed)
     plan = _checked(plan, m, graph, problem.prio)
     if sweep_s:
         plan = plan.with_(stats={**plan.stats, "sweep_seconds": round(sweep_s, 3)})
@@ -174,6 +177,46 @@ def with_proven_bound(plan: Plan, problem: Problem, cfg: Config) -> Plan:
         bound = plan.makespan_min  # equal up to rounding: the plan is optimal
     return plan.with_(bound_min=bound, gap=relative_gap(plan.makespan_min, bound),
                       stats={**plan.stats, "bound_from": name})
+
+
+SORTIE_FLEET_METHODS = ("fast", "auto")  # the search that plans each sortie (cppmodel.routing.sorties)
+SORTIE_FLEET_HORIZON = 1.15  # sorties that would take off after this times the plan's makespan are left out
+SORTIE_FLEET_SWAPS = 1  # rounds of the UAV-order descent in fast's start (a fleet of sorties is a big fleet)
+
+
+def _sortie_fleet(plan: Plan, one_battery: Plan, problem: Problem, graph: Graph, cfg: Config, budget: Budget,
+                  seed: int) -> Plan:
+    """``plan`` (a one-battery plan cut into sorties), or ``fast``'s plan for a fleet in which every
+    sortie is a UAV of its own (:func:`~cppmodel.routing.sorties.sortie_fleet`) where that is shorter.
+
+    The method planned as if one battery flew everything; the fleet of sorties makes
+    ``fast`` weigh the flights out and home and the swaps of each sortie. Its plan, each
+    UAV flying its sorties' rows in turn, is cut into sorties again by :func:`in_sorties`.
+    Without targets (an owner's targets come first in its first sortie, which the fleet of
+    sorties does not know). ``stats.sortie_fleet_min``: the other candidate's makespan.
+    """
+    from cppmodel.plans.plan import make_plan
+    from cppmodel.routing.sorties import join_sorties, sortie_fleet
+
+    if problem.prio is not None or all(len(u.sorties) <= 1 for u in plan.uavs):
+        return plan
+    fleet, owners = sortie_fleet(graph, plan.makespan_min * SORTIE_FLEET_HORIZON)
+    fast = registry.get("fast")
+    params = replace(registry.params_for(fast, cfg), swaps=SORTIE_FLEET_SWAPS)
+    found = fast.solve(replace(problem, graph=fleet), params, budget, seed)
+    if not found.has_routes:
+        return plan.with_(stats={**plan.stats, "sortie_fleet_min": None})
+    joined = make_plan(problem.graph, join_sorties(owners, found.sequences(), graph.uavs),
+                       instance=plan.instance, method=plan.method, status=one_battery.status,
+                       bound_min=one_battery.bound_min, solve_seconds=one_battery.solve_seconds + found.solve_seconds,
+                       solver=one_battery.solver, message=one_battery.message, stats=one_battery.stats)
+    other = in_sorties(joined, graph, None)
+    if not other.has_routes or other.makespan_min >= plan.makespan_min - 1e-9:
+        return plan.with_(stats={**plan.stats, "sortie_fleet_min": other.makespan_min})
+    return other.with_(stats={**other.stats, "sortie_fleet_min": other.makespan_min,
+                              "sortie_fleet_from_min": plan.makespan_min},
+                       message=f"{other.message}; each sortie planned as a UAV of its own "
+                               f"({plan.makespan_min:.2f} min when one battery was planned)")
 
 
 RESPLIT_MAX_ROWS = 3000  # the sortie-aware re-split is O(L^2 / M) per bisection step

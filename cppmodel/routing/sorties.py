@@ -163,6 +163,36 @@ def sortie_flights(graph: Graph, room) -> np.ndarray:
     return np.clip(room[:, None] - np.arange(n)[None, :] * (lim + swap), 0.0, lim)
 
 
+def sortie_fleet(graph: Graph, horizon: float) -> tuple[Graph, list[tuple[int, int]]]:
+    """Every UAV's sorties as UAVs of their own, for a search that plans one battery per UAV.
+
+    Sortie i (0-based) of UAV k becomes a UAV of k's airspeed launched at
+    ``d_k + i (limit + swap)``, the latest it can take off when every earlier sortie flies
+    at most the limit; sorties that would take off at or after ``horizon`` are left out.
+    The fleet keeps the flight limit and has no swaps, so a plan for it keeps the limit per
+    sortie, and UAV k flying its sorties' rows in turn (:func:`join_sorties`) lands no later
+    than the fleet's plan says: an empty or shorter sortie only brings the next one forward,
+    and :func:`cut_sorties` then cuts those rows at least as well. Returns the fleet (UAVs in
+    launch order) and, per fleet UAV, its (UAV, sortie).
+    """
+    from dataclasses import replace
+
+    lim, swap = graph.max_flight_time_min, graph.battery_swap_min or 0.0
+    fleet = sorted((graph.delay(k + 1) + i * (lim + swap), k, i) for k in range(graph.uavs)
+                   for i in range(max(1, int(np.ceil((horizon - graph.delay(k + 1)) / (lim + swap))))))
+    return (replace(graph, airspeed=graph.airspeed[[k for _, k, _ in fleet]], battery_swap_min=None,
+                    delays=tuple(d for d, _, _ in fleet)),
+            [(k, i) for _, k, i in fleet])
+
+
+def join_sorties(owners: list[tuple[int, int]], sequences: list[Seq], uavs: int) -> list[Seq]:
+    """Each UAV's rows: its sorties' sequences of a :func:`sortie_fleet` plan, in sortie order."""
+    out: list[Seq] = [[] for _ in range(uavs)]
+    for j in sorted(range(len(sequences)), key=lambda j: owners[j]):
+        out[owners[j][0]] += list(sequences[j])
+    return out
+
+
 def _alone(graph: Graph, k: int) -> Graph:
     """A one-UAV graph of UAV k (its airspeed, no delay) for the separable piece terms."""
     from dataclasses import replace

@@ -388,3 +388,75 @@ def test_sorties_are_shown_in_the_map_and_the_geojson(tmp_path):
     (gj,) = (tmp_path / "m").glob("*.geojson")
     routes = [f for f in json.loads(gj.read_text())["features"] if f["properties"].get("kind") == "route"]
     assert routes[0]["properties"]["sorties"] == d["uavs"][0]["sorties"]
+
+
+def _battery_instance(seed, targets=()):
+    """8-16 ragged parallel rows, 2-3 UAVs, a battery that flies a third to a half of a UAV's share
+    (but every row out and back)."""
+    import numpy as np
+
+    from conftest import parallel_rows
+    from cppmodel.routing.sorties import worst_row
+
+    rng = np.random.default_rng(seed)
+    inst = rows_instance(parallel_rows(rng, int(rng.integers(8, 17))), uavs=int(rng.integers(2, 4)),
+                         operators=int(rng.integers(1, 3)), targets=targets)
+    share = run(inst, "serpentine").plan.makespan_min
+    lim = max(1.15 * worst_row(graph_of(inst))[1], share * float(rng.uniform(0.33, 0.5)))
+    return replace(inst, fleet=replace(inst.fleet, max_flight_time_min=lim, battery_swap_min=float(rng.uniform(1, 5))))
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_a_plan_for_the_fleet_of_sorties_lands_no_later_than_it_says(seed):
+    """Sortie i of UAV k becomes a UAV launched at d_k + i (limit + swap); each UAV flying its
+    sorties' rows in turn, cut optimally, keeps the limit and lands no later than the fleet's
+    plan says its last sortie does."""
+    from cppmodel.methods.fast import FastParams, solve_fast
+    from cppmodel.routing.sorties import join_sorties, sortie_fleet
+
+    inst = _battery_instance(seed)
+    g = graph_of(inst)
+    lim, swap = g.max_flight_time_min, g.battery_swap_min
+    horizon = 2 * run(inst, "serpentine").plan.makespan_min
+    fleet, owners = sortie_fleet(g, horizon)
+    delays = [fleet.delay(j + 1) for j in range(fleet.uavs)]
+    assert delays == sorted(delays) and fleet.battery_swap_min is None and fleet.max_flight_time_min == lim
+    for j, (k, i) in enumerate(owners):
+        assert delays[j] == pytest.approx(g.delay(k + 1) + i * (lim + swap)) and delays[j] < horizon
+        assert fleet.airspeed[j] == g.airspeed[k]
+    plan = solve_fast(fleet, params=FastParams(iterations=30, swaps=1))
+    assert plan.has_routes and all(u.flight_min <= lim + 1e-9 for u in plan.uavs)
+    real = join_sorties(owners, plan.sequences(), g.uavs)
+    assert sorted(r for seq in real for r, _ in seq) == list(range(g.n_rows))
+    for k, seq in enumerate(real):
+        said = [u.time_min for j, u in enumerate(plan.uavs) if owners[j][0] == k and u.rows]
+        if said:
+            assert _time_in_sorties(g, k, cut_sorties(g, k, seq)) <= max(said) + 1e-9
+
+
+def test_fast_plans_the_fleet_of_sorties_where_that_is_shorter(monkeypatch):
+    """fast also plans the fleet of sorties and keeps that plan where it is shorter than its
+    one-battery plan cut into sorties (several of these); never longer, always checked."""
+    import cppmodel.pipeline as pipeline
+
+    shorter = 0
+    for seed in range(8):
+        inst = _battery_instance(seed)
+        r = run(inst, "fast")
+        assert plan_problems(r.plan, r.graph) == []
+        with monkeypatch.context() as mp:
+            mp.setattr(pipeline, "SORTIE_FLEET_METHODS", ())
+            alone = run(inst, "fast").plan
+        assert r.plan.makespan_min <= alone.makespan_min + 1e-9
+        if r.plan.stats.get("sortie_fleet_from_min") is not None:
+            assert r.plan.stats["sortie_fleet_from_min"] == pytest.approx(alone.makespan_min)
+            assert "each sortie planned as a UAV of its own" in r.plan.message
+            shorter += r.plan.makespan_min < alone.makespan_min - 1e-9
+    assert shorter >= 2
+
+
+def test_targets_first_keeps_the_one_battery_search_not_the_fleet():
+    """With targets the fleet of sorties is not tried: an owner's targets come first in its first sortie."""
+    inst = _battery_instance(3, targets=[{"name": "t", "position": [300.0, 75.0], "priority": 1}])
+    r = run(inst, "fast")
+    assert r.plan.has_routes and "sortie_fleet_min" not in r.plan.stats
