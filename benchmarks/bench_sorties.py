@@ -34,7 +34,8 @@ from cppmodel.routing.sorties import worst_row  # noqa: E402
 
 SPECS = [Spec("convex", 20, 3), Spec("convex", 50, 4), Spec("convex", 50, 4, launch="mid"), Spec("convex", 100, 6),
          Spec("convex", 100, 6, wind=True, speeds=True), Spec("holes", 100, 10), Spec("concave", 100, 6),
-         Spec("strip", 100, 6), Spec("convex", 300, 10), Spec("strip", 300, 8)]
+         Spec("strip", 100, 6), Spec("convex", 300, 10), Spec("strip", 300, 8), Spec("convex", 50, 4, targets=3),
+         Spec("convex", 100, 6, targets=5), Spec("convex", 300, 10, targets=5)]
 BATTERIES = (1.3, 2.0)  # times the longest row's out and back
 SWAP_MIN = 3.0
 

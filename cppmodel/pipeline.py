@@ -192,31 +192,46 @@ def _sortie_fleet(plan: Plan, one_battery: Plan, problem: Problem, graph: Graph,
     The method planned as if one battery flew everything; the fleet of sorties makes
     ``fast`` weigh the flights out and home and the swaps of each sortie. Its plan, each
     UAV flying its sorties' rows in turn, is cut into sorties again by :func:`in_sorties`.
-    Without targets (an owner's targets come first in its first sortie, which the fleet of
-    sorties does not know). ``stats.sortie_fleet_min``: the other candidate's makespan.
+    With targets each owner of ``plan`` flies its target rows first, as it did there
+    (``max_per_uav`` kept): in a sortie of their own, after which its fleet sorties launch
+    (:func:`in_sorties` may then join them). ``stats.sortie_fleet_min``: the other
+    candidate's makespan.
     """
     from cppmodel.plans.plan import make_plan
     from cppmodel.routing.sorties import join_sorties, sortie_fleet
 
-    if problem.prio is not None or all(len(u.sorties) <= 1 for u in plan.uavs):
+    if all(len(u.sorties) <= 1 for u in plan.uavs):
         return plan
-    fleet, owners = sortie_fleet(graph, plan.makespan_min * SORTIE_FLEET_HORIZON)
+    heads = _target_heads(plan.sequences(), problem.prio)
+    first = [graph.flight(k, hd) if hd else 0.0 for k, hd in enumerate(heads)]
+    if max(first) > graph.max_flight_time_min + 1e-9:
+        return plan  # an owner's targets alone need more than one battery: its first sortie flies more
+    ready = [graph.delay(k + 1) + (t + graph.battery_swap_min if t else 0.0) for k, t in enumerate(first)]
+    fleet, owners = sortie_fleet(graph, plan.makespan_min * SORTIE_FLEET_HORIZON, ready)
     fast = registry.get("fast")
     params = replace(registry.params_for(fast, cfg), swaps=SORTIE_FLEET_SWAPS)
-    found = fast.solve(replace(problem, graph=fleet), params, budget, seed)
+    found = fast.solve(replace(problem, graph=fleet, prio=None), params, budget, seed)
     if not found.has_routes:
         return plan.with_(stats={**plan.stats, "sortie_fleet_min": None})
-    joined = make_plan(problem.graph, join_sorties(owners, found.sequences(), graph.uavs),
+    rest = join_sorties(owners, found.sequences(), graph.uavs)
+    targets = {r for hd in heads for r, _ in hd}
+    joined = make_plan(problem.graph, [hd + [x for x in seq if x[0] not in targets] for hd, seq in zip(heads, rest)],
                        instance=plan.instance, method=plan.method, status=one_battery.status,
                        bound_min=one_battery.bound_min, solve_seconds=one_battery.solve_seconds + found.solve_seconds,
                        solver=one_battery.solver, message=one_battery.message, stats=one_battery.stats)
-    other = in_sorties(joined, graph, None)
+    other = in_sorties(joined, graph, problem.prio)
     if not other.has_routes or other.makespan_min >= plan.makespan_min - 1e-9:
         return plan.with_(stats={**plan.stats, "sortie_fleet_min": other.makespan_min})
     return other.with_(stats={**other.stats, "sortie_fleet_min": other.makespan_min,
                               "sortie_fleet_from_min": plan.makespan_min},
                        message=f"{other.message}; each sortie planned as a UAV of its own "
                                f"({plan.makespan_min:.2f} min when one battery was planned)")
+
+
+def _target_heads(seqs: list, prio) -> list:
+    """Each UAV's target rows, which its sequence flies first (none without targets)."""
+    targets = set(prio.rows) if prio is not None else set()
+    return [seq[:next((i for i, (r, _) in enumerate(seq) if r not in targets), len(seq))] for seq in seqs]
 
 
 RESPLIT_MAX_ROWS = 3000  # the sortie-aware re-split is O(L^2 / M) per bisection step
@@ -230,8 +245,7 @@ def _resplit_in_sorties(graph: Graph, sorties: list, prio=None) -> list | None:
     from cppmodel.routing.sorties import cut_sorties, split_in_sorties
 
     seqs = [[x for s in cut for x in s] for cut in sorties]
-    targets = set(prio.rows) if prio is not None else set()
-    heads = [seq[:next((i for i, (r, _) in enumerate(seq) if r not in targets), len(seq))] for seq in seqs]
+    heads = _target_heads(seqs, prio)
     found = split_in_sorties(graph, [x for seq, hd in zip(seqs, heads) for x in seq[len(hd):]], heads)
     if found is None:
         return None

@@ -163,12 +163,14 @@ def sortie_flights(graph: Graph, room) -> np.ndarray:
     return np.clip(room[:, None] - np.arange(n)[None, :] * (lim + swap), 0.0, lim)
 
 
-def sortie_fleet(graph: Graph, horizon: float) -> tuple[Graph, list[tuple[int, int]]]:
+def sortie_fleet(graph: Graph, horizon: float, ready=None) -> tuple[Graph, list[tuple[int, int]]]:
     """Every UAV's sorties as UAVs of their own, for a search that plans one battery per UAV.
 
     Sortie i (0-based) of UAV k becomes a UAV of k's airspeed launched at
-    ``d_k + i (limit + swap)``, the latest it can take off when every earlier sortie flies
-    at most the limit; sorties that would take off at or after ``horizon`` are left out.
+    ``r_k + i (limit + swap)``, the latest it can take off when every earlier sortie flies
+    at most the limit; ``r_k`` is ``ready[k]``, by default its launch delay ``d_k`` (later
+    when UAV k flies something else first); sorties that would take off at or after
+    ``horizon`` are left out.
     The fleet keeps the flight limit and has no swaps, so a plan for it keeps the limit per
     sortie, and UAV k flying its sorties' rows in turn (:func:`join_sorties`) lands no later
     than the fleet's plan says: an empty or shorter sortie only brings the next one forward,
@@ -178,8 +180,9 @@ def sortie_fleet(graph: Graph, horizon: float) -> tuple[Graph, list[tuple[int, i
     from dataclasses import replace
 
     lim, swap = graph.max_flight_time_min, graph.battery_swap_min or 0.0
-    fleet = sorted((graph.delay(k + 1) + i * (lim + swap), k, i) for k in range(graph.uavs)
-                   for i in range(max(1, int(np.ceil((horizon - graph.delay(k + 1)) / (lim + swap))))))
+    ready = [graph.delay(k + 1) for k in range(graph.uavs)] if ready is None else list(ready)
+    fleet = sorted((ready[k] + i * (lim + swap), k, i) for k in range(graph.uavs)
+                   for i in range(max(1, int(np.ceil((horizon - ready[k]) / (lim + swap))))))
     return (replace(graph, airspeed=graph.airspeed[[k for _, k, _ in fleet]], battery_swap_min=None,
                     delays=tuple(d for d, _, _ in fleet)),
             [(k, i) for _, k, i in fleet])

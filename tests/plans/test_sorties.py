@@ -455,8 +455,25 @@ def test_fast_plans_the_fleet_of_sorties_where_that_is_shorter(monkeypatch):
     assert shorter >= 2
 
 
-def test_targets_first_keeps_the_one_battery_search_not_the_fleet():
-    """With targets the fleet of sorties is not tried: an owner's targets come first in its first sortie."""
-    inst = _battery_instance(3, targets=[{"name": "t", "position": [300.0, 75.0], "priority": 1}])
-    r = run(inst, "fast")
-    assert r.plan.has_routes and "sortie_fleet_min" not in r.plan.stats
+def test_targets_first_with_the_fleet_of_sorties(monkeypatch):
+    """With targets the fleet plans the other rows and each owner flies its targets first, as in the
+    one-battery plan: never longer, targets first (the pipeline checks), shorter on some."""
+    import cppmodel.pipeline as pipeline
+    from cppmodel.plans.targets import targets_first_ok
+
+    shorter = 0
+    for seed in range(6):
+        inst = _battery_instance(seed)
+        rows = inst.rows
+        picks = [rows[i] for i in (0, len(rows) // 2)]
+        inst = _battery_instance(seed, targets=[{"name": f"t{n}", "position": [(w.start[0] + w.end[0]) / 2,
+                                                                            w.start[1]], "priority": n + 1}
+                                                for n, w in enumerate(picks)])
+        r = run(inst, "fast")
+        assert not targets_first_ok(r.plan, pipeline.priority_rows(inst, r.sweep.rows, r.rule, 3))
+        with monkeypatch.context() as mp:
+            mp.setattr(pipeline, "SORTIE_FLEET_METHODS", ())
+            alone = run(inst, "fast").plan
+        assert r.plan.makespan_min <= alone.makespan_min + 1e-9
+        shorter += r.plan.makespan_min < alone.makespan_min - 1e-9
+    assert shorter >= 3
