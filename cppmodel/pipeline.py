@@ -179,6 +179,7 @@ def with_proven_bound(plan: Plan, problem: Problem, cfg: Config) -> Plan:
                       stats={**plan.stats, "bound_from": name})
 
 
+RESPLIT_MAX_ROWS = 3000  # the sortie-aware re-split is O(L^2 / M) per bisection step
 SORTIE_FLEET_METHODS = ("fast", "auto")  # the search that plans each sortie (cppmodel.routing.sorties)
 SORTIE_FLEET_HORIZON = 1.15  # sorties that would take off after this times the plan's makespan are left out
 SORTIE_FLEET_SWAPS = 1  # rounds of the UAV-order descent in fast's start (a fleet of sorties is a big fleet)
@@ -187,7 +188,8 @@ SORTIE_FLEET_SWAPS = 1  # rounds of the UAV-order descent in fast's start (a fle
 def _sortie_fleet(plan: Plan, one_battery: Plan, problem: Problem, graph: Graph, cfg: Config, budget: Budget,
                   seed: int) -> Plan:
     """``plan`` (a one-battery plan cut into sorties), or ``fast``'s plan for a fleet in which every
-    sortie is a UAV of its own (:func:`~cppmodel.routing.sorties.sortie_fleet`) where that is shorter.
+    sortie is a UAV of its own (:func:`~cppmodel.routing.sorties.sortie_fleet`) where that is shorter;
+    up to ``RESPLIT_MAX_ROWS`` rows (3,000 rows and 20 UAVs: about 30 s against 5 s).
 
     The method planned as if one battery flew everything; the fleet of sorties makes
     ``fast`` weigh the flights out and home and the swaps of each sortie. Its plan, each
@@ -200,7 +202,7 @@ def _sortie_fleet(plan: Plan, one_battery: Plan, problem: Problem, graph: Graph,
     from cppmodel.plans.plan import make_plan
     from cppmodel.routing.sorties import join_sorties, sortie_fleet
 
-    if all(len(u.sorties) <= 1 for u in plan.uavs):
+    if all(len(u.sorties) <= 1 for u in plan.uavs) or graph.n_rows > RESPLIT_MAX_ROWS:
         return plan
     heads = _target_heads(plan.sequences(), problem.prio)
     first = [graph.flight(k, hd) if hd else 0.0 for k, hd in enumerate(heads)]
@@ -232,9 +234,6 @@ def _target_heads(seqs: list, prio) -> list:
     """Each UAV's target rows, which its sequence flies first (none without targets)."""
     targets = set(prio.rows) if prio is not None else set()
     return [seq[:next((i for i, (r, _) in enumerate(seq) if r not in targets), len(seq))] for seq in seqs]
-
-
-RESPLIT_MAX_ROWS = 3000  # the sortie-aware re-split is O(L^2 / M) per bisection step
 
 
 def _resplit_in_sorties(graph: Graph, sorties: list, prio=None) -> list | None:
