@@ -91,7 +91,7 @@ def run(inst: Instance, method: str, cfg: Config | None = None, *, seed: int = 0
     sorties = graph.battery_swap_min is not None and graph.max_flight_time_min is not None
     solve_graph = replace(graph, max_flight_time_min=None) if sorties else graph
     problem = Problem(inst.name, solve_graph, prio if m.targets != "ignore" else None, cfg.solver, progress,
-                      lambda name: registry.params_for(registry.get(name), cfg))
+                      lambda name: registry.params_for(registry.get(name), cfg), graph if sorties else None)
     why = unflyable_row(graph)
     if why:  # the same answer from every method, before any work
         plan = no_plan(instance=inst.name, method=method, status="infeasible", message=why)
@@ -99,7 +99,7 @@ def run(inst: Instance, method: str, cfg: Config | None = None, *, seed: int = 0
     plan = m.solve(problem, params, budget, seed).with_(method=method)
     if plan.has_routes and (plan.bound_min is None or m.kind == "milp"):
         plan = with_proven_bound(plan, problem, cfg)
-    if sorties and plan.has_routes:
+    if sorties and plan.has_routes and not plan.stats.get("planned_sorties"):
         one_battery = plan
         plan = in_sorties(plan, graph, problem.prio)
         if m.name in SORTIE_FLEET_METHODS and plan.has_routes:
@@ -158,16 +158,17 @@ def with_proven_bound(plan: Plan, problem: Problem, cfg: Config) -> Plan:
     of every solver follow one rule, whether the solver reports a bound or not.
     """
     from cppmodel.bounds import lower_bound
-    from cppmodel.methods.exact import solve_exact, too_big
+    from cppmodel.methods.exact import dp_graph, solve_exact, too_big
 
     if plan.makespan_min is None or plan.makespan_min <= 0:
         return plan
     ex = registry.params_for(registry.get("exact"), cfg)
     found = None
-    if problem.graph.n_rows <= ex.max_rows and not too_big(problem.graph, ex, problem.prio):
-        best = solve_exact(problem.graph, prio=problem.prio, params=ex)
+    dp = dp_graph(problem)
+    if dp.n_rows <= ex.max_rows and not too_big(dp, ex, problem.prio):
+        best = solve_exact(dp, prio=problem.prio, params=ex)
         if best.has_routes:
-            found = best.makespan_min, best.method
+            found = best.makespan_min, best.method + (" with sorties" if best.stats.get("planned_sorties") else "")
     bound, name = found or lower_bound(problem.graph, problem.prio)
     if plan.bound_min is not None:  # a solver's bound
         if plan.bound_min >= bound:
@@ -296,8 +297,8 @@ def in_sorties(plan: Plan, graph: Graph, prio=None) -> Plan:
         bound, stats["bound_from"] = counted, f"{name} with sorties"
     note = (f"flown in sorties ({', '.join(f'UAV {k + 1}: {c}' for k, c in enumerate(n) if c > 1)}), "
             f"{graph.battery_swap_min:g} min on the ground per battery swap; the bound "
-            + ("is the one-battery problem's" if stats.get("bound_from") == plan.stats.get("bound_from")
-               else "counts the sorties and swaps each UAV's flight needs"))
+            + ("counts the sorties and swaps each UAV's flight needs" if stats.get("bound_from", "").endswith("sorties")
+               else "is the one-battery problem's"))
     out = make_plan(graph, [], sorties=sorties, instance=plan.instance, method=plan.method, status="feasible",
                     bound_min=bound, solve_seconds=plan.solve_seconds, solver=plan.solver,
                     message="; ".join(x for x in (plan.message, note) if x), stats=stats)

@@ -55,6 +55,10 @@ class Problem:
     params_of : callable or None
         ``params_of(name)``: another method's parameters from the same config, for
         methods that run others (``auto``, a warm start).
+    sorties : Graph or None
+        With a flight limit and battery swaps, the graph that keeps both, for a method
+        that plans the sorties itself (``exact`` without targets); ``graph`` then has no
+        flight limit, and the pipeline cuts the other methods' plans into sorties.
     """
 
     name: str
@@ -63,6 +67,7 @@ class Problem:
     solver: SolverConfig = field(default_factory=SolverConfig)
     progress: Callable[[str], None] | None = None
     params_of: Callable[[str], Any] | None = None
+    sorties: Graph | None = None
 
     def say(self, line: str) -> None:
         if self.progress is not None:

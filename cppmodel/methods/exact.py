@@ -18,6 +18,13 @@ this space, with dominance only, so the value they return is the optimum of the 
    max(g_{k-1}(S minus T), tour_k(T) + d_k)``, with ``d_k = t_s ceil(k/O)`` when T is not
    empty and 0 otherwise (eq 3), ``g_0(empty) = 0``. ``g_M(all rows)`` is the optimum.
 
+Battery swaps (a flight limit and ``battery_swap_min``, without targets) change stage 1
+only: ``tour_k(S)`` becomes the best sorties over S, ``s(S) = min(t(S), min over T ⊂ S of
+t(T) + swap + s(S minus T))`` with t the one-sortie flight (inf above the limit), a (min, +)
+subset convolution repeated once per sortie the best plans need; the plan lists each
+UAV's sorties (``stats.planned_sorties``) and is the optimum with sorties. About 1-2 s
+at 16 rows, two to three times the one-battery DP.
+
 Targets first (``priority-exact``) changes stage 1 only: a UAV owning target rows flies
 them first, in priority order and from their entry ends, then the rest of its set.
 
@@ -49,7 +56,7 @@ import numpy as np
 from cppmodel.budget import Budget
 from cppmodel.graph import Graph
 from cppmodel.methods.base import Method, Problem, param
-from cppmodel.routing.partition import DEFAULT_LOW_BITS, partition
+from cppmodel.routing.partition import DEFAULT_LOW_BITS, convolve, partition, submasks
 from cppmodel.routing.split import unflyable_row
 from cppmodel.routing.tours import Tours, speed_classes
 from cppmodel.plans.plan import Plan, make_plan, no_plan
@@ -158,9 +165,12 @@ def solve_exact(graph: Graph, *, instance: str = "", prio: PriorityRows | None =
         return no_plan(instance=instance, method=method, status="no_solution", message=why,
                        solve_seconds=time.perf_counter() - t0)
     tours = Tours(graph, prio)
-    z = _block_incumbent(graph, tours) if prune else INF
-    kept = _useful_uavs(graph, tours, z)
-    best, part = partition([_cost(graph, tours, k) for k in kept], z, low_bits)
+    if in_sorties(graph) and prio is not None:
+        raise ValueError("the exact DP plans sorties without targets only")
+    flights = _flights(graph, tours, INF)
+    z = _block_incumbent(graph, tours, flights) if prune else INF
+    kept = _useful_uavs(graph, tours, flights, z)
+    best, part = partition([_cost(graph, tours, flights, k) for k in kept], z, low_bits)
     if not np.isfinite(best):
         return no_plan(instance=instance, method=method, status="infeasible",
                        message=_why_infeasible(graph, tours, prio),
@@ -168,34 +178,88 @@ def solve_exact(graph: Graph, *, instance: str = "", prio: PriorityRows | None =
     masks = [0] * graph.uavs
     for k, m in zip(kept, part):
         masks[k] = m
-    masks = _used_first(graph, tours, masks)
-    seqs = [tours.sequence(k, masks[k]) for k in range(graph.uavs)]
+    masks = _used_first(graph, tours, flights, masks)
     R = graph.n_rows
-    return make_plan(graph, seqs, instance=instance, method=method, status="optimal",
-                     bound_min=best, solve_seconds=time.perf_counter() - t0, solver="dp",
-                     stats={"states": 3 ** R * max(len(kept) - 2, 0) + (1 << R) * 2 * R,
-                            "uavs_in_dp": len(kept), "incumbent": float(z)})
+    stats = {"states": 3 ** R * max(len(kept) - 2, 0) + (1 << R) * 2 * R, "uavs_in_dp": len(kept),
+             "incumbent": float(z)}
+    done = dict(instance=instance, method=method, status="optimal", bound_min=best,
+                solve_seconds=time.perf_counter() - t0, solver="dp")
+    if in_sorties(graph):
+        sorties = [[tours.sequence(k, a) for a in _sorties_of(graph, tours, flights, k, masks[k])]
+                   for k in range(graph.uavs)]
+        return make_plan(graph, [], sorties=sorties, stats={**stats, "planned_sorties": True}, **done)
+    return make_plan(graph, [tours.sequence(k, masks[k]) for k in range(graph.uavs)], stats=stats, **done)
 
 
-def _cost(graph: Graph, tours: Tours, k: int, masks: np.ndarray | None = None) -> np.ndarray:
+def in_sorties(graph: Graph) -> bool:
+    """Whether UAVs may fly several sorties (a flight limit and battery swaps)."""
+    return graph.max_flight_time_min is not None and graph.battery_swap_min is not None
+
+
+def _flights(graph: Graph, tours: Tours, z: float) -> dict[int, np.ndarray]:
+    """Per speed class, every row set's least flight within the flight limit (inf where none keeps it).
+
+    One closed route (``tours.tour``); with battery swaps, the best sorties: ``s(S) = min(
+    t(S), min over T ⊂ S of t(T) + swap + s(S \\ T))`` with t the one-sortie flight (inf
+    above the limit), a (min, +) subset convolution repeated until no set gets cheaper
+    (once per sortie the best plans need, O(3^R) each); entries above ``z`` may be inf.
+    """
+    lim, swap = graph.max_flight_time_min, graph.battery_swap_min
+    out = {}
+    for c, tour in tours.tour.items():
+        one = tour if lim is None else np.where(tour > lim + 1e-9, INF, tour)
+        if not in_sorties(graph):
+            out[c] = one
+            continue
+        t = one.copy()
+        t[0] = INF  # a sortie flies at least one row
+        s = t.copy()
+        while True:
+            more = np.minimum(s, convolve(s + swap, t, z, op=np.add))
+            if not (more < s).any():
+                break
+            s = more
+        s[0] = 0.0
+        out[c] = s
+    return out
+
+
+def _sorties_of(graph: Graph, tours: Tours, flights: dict, k: int, mask: int) -> list[int]:
+    """The row sets of UAV k's sorties behind ``flights[class][mask]`` (one set without swaps)."""
+    if not mask or not in_sorties(graph):
+        return [mask] if mask else []
+    c, lim, swap = tours.cls[k], graph.max_flight_time_min, graph.battery_swap_min
+    one, s = tours.tour[c], flights[c]
+    out = []
+    while mask:
+        if one[mask] <= lim + 1e-9 and one[mask] <= s[mask] + 1e-9 * max(1.0, s[mask]):
+            out.append(mask)
+            break
+        T = submasks(mask)[1:-1]  # proper, non-empty
+        vals = np.where(one[T] > lim + 1e-9, INF, one[T]) + swap + s[mask ^ T]
+        a = int(T[int(np.argmin(vals))])
+        out.append(a)
+        mask ^= a
+    return out
+
+
+def _cost(graph: Graph, tours: Tours, flights: dict, k: int, masks: np.ndarray | None = None) -> np.ndarray:
     """Eq 3's T_k of UAV k (0-based) flying each row set (inf over the flight limit, 0 when empty).
 
-    ``masks`` picks some row sets (the default: all 2^R, indexed by mask).
+    ``masks`` picks some row sets (the default: all 2^R, indexed by mask); ``flights`` is
+    :func:`_flights` (with battery swaps, its sorties and swaps).
     """
-    tour = tours.tour[tours.cls[k]]
+    flight = flights[tours.cls[k]]
     if masks is not None:
-        tour = tour[masks]
-    c = tour + graph.delay(k + 1)
-    lim = graph.max_flight_time_min
-    if lim is not None:
-        c = np.where(tour > lim + 1e-9, INF, c)
+        flight = flight[masks]
+    c = flight + graph.delay(k + 1)
     if masks is None:
         c[0] = 0.0
         return c
     return np.where(masks == 0, 0.0, c)
 
 
-def _block_incumbent(graph: Graph, tours: Tours) -> float:
+def _block_incumbent(graph: Graph, tours: Tours, flights: dict) -> float:
     """A feasible plan's value in the DP's own arithmetic: contiguous blocks, UAVs in launch order.
 
     The rows (in index order, then reversed) are cut into blocks of adjacent rows; UAV k
@@ -212,29 +276,27 @@ def _block_incumbent(graph: Graph, tours: Tours) -> float:
         h = np.full(R + 1, INF)
         h[0] = 0.0
         for k in range(min(graph.uavs, R)):
-            C = np.where(below, INF, _cost(graph, tours, k, blk))
+            C = np.where(below, INF, _cost(graph, tours, flights, k, blk))
             h = np.min(np.maximum(h[:, None], C), axis=0)
         best = min(best, float(h[R]))
     return best
 
 
-def _useful_uavs(graph: Graph, tours: Tours, z: float) -> list[int]:
+def _useful_uavs(graph: Graph, tours: Tours, flights: dict, z: float) -> list[int]:
     """The UAVs (0-based) that can fly rows in a plan of value at most ``z``.
 
     A UAV whose cheapest non-empty row set already costs more than ``z`` flies nothing
     in an optimum; of interchangeable UAVs (same delay, same speeds) at most R are ever
     used, and the first R of them are as good as any others.
     """
-    R, lim = graph.n_rows, graph.max_flight_time_min
+    R = graph.n_rows
     cheapest: dict[int, float] = {}
     seen: dict[tuple[float, int], int] = {}
     kept = []
     for k in range(graph.uavs):
         c = tours.cls[k]
         if c not in cheapest:
-            t = tours.tour[c][1:]
-            t = t[t <= lim + 1e-9] if lim is not None else t
-            cheapest[c] = float(t.min()) if len(t) else INF
+            cheapest[c] = float(flights[c][1:].min()) if R else INF
         key = (graph.delay(k + 1), c)
         if cheapest[c] + graph.delay(k + 1) > z or seen.get(key, 0) >= R:
             continue
@@ -243,17 +305,14 @@ def _useful_uavs(graph: Graph, tours: Tours, z: float) -> list[int]:
     return kept or [0]
 
 
-def _used_first(graph: Graph, tours: Tours, masks: list[int]) -> list[int]:
+def _used_first(graph: Graph, tours: Tours, flights: dict, masks: list[int]) -> list[int]:
     """Give each used UAV's rows to an earlier idle UAV that flies them no later (eq 3 time).
 
     No UAV's time grows, so the optimum is unchanged; plans then never show a row waiting
     for a late launch while an earlier UAV of the same (or a faster) kind stays idle.
     """
-    lim = graph.max_flight_time_min
-
     def cost(k: int, m: int) -> float:
-        t = float(tours.tour[tours.cls[k]][m])
-        return INF if lim is not None and t > lim + 1e-9 else t + graph.delay(k + 1)
+        return float(flights[tours.cls[k]][m]) + graph.delay(k + 1)
 
     out = list(masks)
     moved = True
@@ -283,8 +342,13 @@ def _why_infeasible(graph: Graph, tours: Tours, prio: PriorityRows | None) -> st
     return "no feasible plan exists."
 
 
+def dp_graph(problem: Problem) -> Graph:
+    """The graph the DP solves: the one with battery swaps where it plans the sorties (no targets)."""
+    return problem.sorties if problem.sorties is not None and problem.prio is None else problem.graph
+
+
 def _solve(problem: Problem, params: ExactParams, budget: Budget, seed: int) -> Plan:
-    return solve_exact(problem.graph, instance=problem.name, prio=problem.prio, params=params)
+    return solve_exact(dp_graph(problem), instance=problem.name, prio=problem.prio, params=params)
 
 
 EXACT = Method("exact", "exact", "eqs 3-9, proven optimum by dynamic programming (Held-Karp + min-max partition)",

@@ -67,11 +67,14 @@ def submasks(mask: int) -> np.ndarray:
     return out
 
 
-def convolve(a: np.ndarray, b: np.ndarray, z: float = INF, low_bits: int = DEFAULT_LOW_BITS) -> np.ndarray:
+def convolve(a: np.ndarray, b: np.ndarray, z: float = INF, low_bits: int = DEFAULT_LOW_BITS,
+             op=np.maximum) -> np.ndarray:
     """``g(S) = min_{T ⊆ S} max(a(S \\ T), b(T))`` for every S, entries above ``z`` infinite.
 
     ``a`` and ``b`` have 2^R entries (R = log2 of their length); ``low_bits`` caps the
     chunk (tests force tiny ones). Entries of ``a`` or ``b`` above ``z`` may be infinity.
+    ``op=np.add`` gives ``min_T a(S \\ T) + b(T)`` instead (entries nonnegative), the
+    sorties of one UAV.
     """
     n = len(a)
     R = n.bit_length() - 1
@@ -87,7 +90,7 @@ def convolve(a: np.ndarray, b: np.ndarray, z: float = INF, low_bits: int = DEFAU
             Ah = Sh ^ Th
             if amin[Ah] > z or bmin[Th] > z:
                 continue
-            vals = np.maximum(A[Ah].take(Al), B[Th].take(Tl))
+            vals = op(A[Ah].take(Al), B[Th].take(Tl))
             np.minimum(acc, np.minimum.reduceat(vals, starts), out=acc)
     g = g.reshape(n)
     g[g > z] = INF

@@ -37,7 +37,7 @@ def test_sortie_plan_passes_the_checker_and_times_add_up(tmp_path):
     assert len(u["sorties"]) >= 2 and max(u["sorties"]) <= 7.0 + 1e-6
     swaps = 3.0 * (len(u["sorties"]) - 1)
     assert u["time_min"] == pytest.approx(u["launch_delay_min"] + sum(u["sorties"]) + swaps, abs=1e-5)
-    assert d["status"] == "feasible" and d["bound_min"] <= d["makespan_min"]
+    assert d["status"] == "optimal" and d["bound_min"] == pytest.approx(d["makespan_min"])  # the DP plans sorties
     plan = tmp_path / "plan.json"
     plan.write_text(json.dumps(d))
     rep, proc = cli_json("evaluate", path, plan)
@@ -286,6 +286,29 @@ def test_every_sortie_pays_its_way_out_and_home():
     assert lower_bound(g)[0] <= _sortie_optimum(g) * (1 + 1e-9)
 
 
+@pytest.mark.parametrize("seed", range(24))
+def test_exact_plans_sorties_at_the_brute_force_optimum(seed):
+    """With a flight limit and battery swaps (no targets) the DP's sortie tables give the brute-force
+    optimum with sorties, whatever its chunking and pruning; its plan flies that many sorties."""
+    import numpy as np
+
+    from cppmodel.methods.exact import solve_exact
+
+    rng = np.random.default_rng(500 + seed)
+    n, m = int(rng.integers(3, 6)), int(rng.integers(1, 3))
+    rows = [((100.0 + float(x), 150.0 * i + 100.0), (100.0 + float(x) + float(ln), 150.0 * i + 100.0))
+            for i, (x, ln) in enumerate(zip(rng.uniform(0, 300, n), rng.uniform(400, 1500, n)))]
+    g0 = graph_of(rows_instance(rows, uavs=m, operators=1))
+    alone = max(g0.flight(0, [(r, False)]) for r in range(n))
+    g = replace(g0, max_flight_time_min=float(rng.uniform(1.0, 2.0)) * alone,
+                battery_swap_min=float(rng.uniform(0.0, 8.0)))
+    best = _sortie_optimum(g)
+    for kw in ({}, {"low_bits": 1, "prune": False}):
+        plan = solve_exact(g, **kw)
+        assert plan.status == "optimal" and plan.makespan_min == pytest.approx(best, rel=1e-9)
+        assert plan_problems(plan, g) == [] and plan.stats["planned_sorties"]
+
+
 @pytest.mark.parametrize("seed", range(16))
 def test_split_in_sorties_is_the_best_contiguous_split(seed):
     """For a fixed order of rows, split_in_sorties's makespan is the least over every way of giving
@@ -328,11 +351,14 @@ def test_split_in_sorties_is_the_best_contiguous_split(seed):
 
 
 def test_sorties_without_targets_are_cut_again_with_the_swaps():
-    """exact plans as if one battery flew all; its cut into sorties is then cut again between the
-    UAVs with the swaps counted where that is shorter (several minutes on these), and passes the checker."""
+    """exact's one-battery optimum cut into sorties is cut again between the UAVs with the swaps
+    counted where that is shorter (several minutes on these), passes the checker, and is never
+    shorter than the optimum with sorties (exact plans those itself)."""
     import numpy as np
 
     from conftest import parallel_rows
+    from cppmodel.methods.exact import solve_exact
+    from cppmodel.pipeline import in_sorties
 
     shorter = 0
     for seed in range(12):
@@ -340,11 +366,15 @@ def test_sorties_without_targets_are_cut_again_with_the_swaps():
         inst = rows_instance(parallel_rows(rng, int(rng.integers(8, 12))), uavs=int(rng.integers(2, 4)),
                              operators=1, max_flight=float(rng.uniform(6, 12)))
         inst = replace(inst, fleet=replace(inst.fleet, battery_swap_min=float(rng.uniform(2, 8))))
-        r = run(inst, "exact")
-        assert plan_problems(r.plan, r.graph) == []
-        before = r.plan.stats.get("sortie_resplit_from_min")
+        g = graph_of(inst)
+        optimum = run(inst, "exact").plan
+        if not optimum.has_routes:  # a row no battery can fly
+            continue
+        plan = in_sorties(solve_exact(replace(g, max_flight_time_min=None)), g)
+        assert plan_problems(plan, g) == [] and plan.makespan_min >= optimum.makespan_min - 1e-9
+        before = plan.stats.get("sortie_resplit_from_min")
         if before is not None:
-            assert r.plan.makespan_min < before - 1e-9 and r.plan.bound_min <= r.plan.makespan_min
+            assert plan.makespan_min < before - 1e-9 and plan.bound_min <= plan.makespan_min
             shorter += 1
     assert shorter >= 2
 
