@@ -66,6 +66,8 @@ class Graph:
             raise ValueError("speeds must be positive and finite")
         if math.hypot(*self.wind) >= float(self.airspeed.min()):
             raise ValueError("the wind must be slower than every UAV's airspeed")
+        if self.delays is not None and len(self.delays) != self.uavs:
+            raise ValueError("one launch delay per UAV")
 
     # ------------------------------------------------------------------ sizes
     @property
