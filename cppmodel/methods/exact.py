@@ -18,12 +18,13 @@ this space, with dominance only, so the value they return is the optimum of the 
    max(g_{k-1}(S minus T), tour_k(T) + d_k)``, with ``d_k = t_s ceil(k/O)`` when T is not
    empty and 0 otherwise (eq 3), ``g_0(empty) = 0``. ``g_M(all rows)`` is the optimum.
 
-Battery swaps (a flight limit and ``battery_swap_min``, without targets) change stage 1
-only: ``tour_k(S)`` becomes the best sorties over S, ``s(S) = min(t(S), min over T ⊂ S of
-t(T) + swap + s(S minus T))`` with t the one-sortie flight (inf above the limit), a (min, +)
-subset convolution repeated once per sortie the best plans need; the plan lists each
-UAV's sorties (``stats.planned_sorties``) and is the optimum with sorties. About 1-2 s
-at 16 rows, two to three times the one-battery DP.
+Battery swaps (a flight limit and ``battery_swap_min``) change stage 1 only: ``tour_k(S)``
+becomes the best sorties over S, ``s(S) = min(t(S), min over T ⊂ S of t(T) + swap +
+s(S minus T))`` with t the one-sortie flight (inf above the limit), a (min, +) subset
+convolution repeated once per sortie the best plans need; with targets, a UAV's target
+rows open its first sortie, or its first few sorties (:func:`_sortie_table`). The plan
+lists each UAV's sorties (``stats.planned_sorties``) and is the optimum with sorties.
+About 1-2 s at 16 rows, two to three times the one-battery DP.
 
 Targets first (``priority-exact``) changes stage 1 only: a UAV owning target rows flies
 them first, in priority order and from their entry ends, then the rest of its set.
@@ -48,6 +49,7 @@ with the estimate of :func:`memory_mb` checked before anything is allocated.
 
 from __future__ import annotations
 
+import itertools
 import time
 from dataclasses import dataclass
 
@@ -165,8 +167,6 @@ def solve_exact(graph: Graph, *, instance: str = "", prio: PriorityRows | None =
         return no_plan(instance=instance, method=method, status="no_solution", message=why,
                        solve_seconds=time.perf_counter() - t0)
     tours = Tours(graph, prio)
-    if in_sorties(graph) and prio is not None:
-        raise ValueError("the exact DP plans sorties without targets only")
     flights = _flights(graph, tours, INF)
     z = _block_incumbent(graph, tours, flights) if prune else INF
     kept = _useful_uavs(graph, tours, flights, z)
@@ -199,44 +199,81 @@ def in_sorties(graph: Graph) -> bool:
 def _flights(graph: Graph, tours: Tours, z: float) -> dict[int, np.ndarray]:
     """Per speed class, every row set's least flight within the flight limit (inf where none keeps it).
 
-    One closed route (``tours.tour``); with battery swaps, the best sorties: ``s(S) = min(
-    t(S), min over T ⊂ S of t(T) + swap + s(S \\ T))`` with t the one-sortie flight (inf
-    above the limit), a (min, +) subset convolution repeated until no set gets cheaper
-    (once per sortie the best plans need, O(3^R) each); entries above ``z`` may be inf.
+    One closed route (``tours.tour``); with battery swaps, the best sorties and swaps
+    between them, :func:`_sortie_table`. Entries above ``z`` may be inf.
     """
-    lim, swap = graph.max_flight_time_min, graph.battery_swap_min
+    lim = graph.max_flight_time_min
     out = {}
     for c, tour in tours.tour.items():
         one = tour if lim is None else np.where(tour > lim + 1e-9, INF, tour)
-        if not in_sorties(graph):
-            out[c] = one
-            continue
-        t = one.copy()
-        t[0] = INF  # a sortie flies at least one row
-        s = t.copy()
-        while True:
-            more = np.minimum(s, convolve(s + swap, t, z, op=np.add))
-            if not (more < s).any():
-                break
-            s = more
-        s[0] = 0.0
-        out[c] = s
+        out[c] = _sortie_table(graph, tours, one, z) if in_sorties(graph) else one
     return out
 
 
+def _sortie_table(graph: Graph, tours: Tours, one: np.ndarray, z: float) -> np.ndarray:
+    """Every row set's best sorties: flights plus ``swap`` per landing, targets first.
+
+    Over the rows without targets (indexed like ``tours.full``): ``s(F) = min(t(F), min over
+    A ⊂ F of t(A) + swap + s(F minus A))``, t the one-sortie flight (inf above the limit), a
+    (min, +) subset convolution repeated until no set gets cheaper (once per sortie the best
+    plans need, O(3^F) each). A set that also holds target rows Q (in priority order) is
+    flown targets first: either its first sortie flies all of Q (first) and some rows A of F,
+    then sorties over the rest of F (one more convolution per Q), or its first sortie flies
+    only the first few targets of Q and the rest follows, targets first again (Q by size).
+    More targets than ``max_per_uav`` cost inf, as in the tours.
+    """
+    swap, prio, full = graph.battery_swap_min, tours.prio, tours.full
+    t = one[full].copy()
+    t[0] = INF  # a sortie flies at least one row
+    free = t.copy()
+    while True:
+        more = np.minimum(free, convolve(free + swap, t, z, op=np.add))
+        if not (more < free).any():
+            break
+        free = more
+    after = free + swap  # what sorties after a first one add
+    after[0] = 0.0
+    table = np.full(len(one), INF)
+    table[full] = free
+    table[0] = 0.0
+    if prio is None:
+        return table
+    by_targets = {(): free}
+    T = len(prio.rows)
+    for size in range(1, T + 1):
+        for q in itertools.combinations(range(T), size):
+            qmask = sum(1 << prio.rows[i] for i in q)
+            if prio.max_per_uav is not None and sum(prio.counts[i] for i in q) > prio.max_per_uav:
+                by_targets[q] = np.full(len(full), INF)
+                continue
+            best = convolve(one[qmask | full], after, z, op=np.add)  # all of Q in the first sortie
+            for j in range(1, size):  # only q[:j] in the first sortie
+                best = np.minimum(best, one[sum(1 << prio.rows[i] for i in q[:j])] + swap + by_targets[q[j:]])
+            by_targets[q] = best
+            table[qmask | full] = best
+    return table
+
+
 def _sorties_of(graph: Graph, tours: Tours, flights: dict, k: int, mask: int) -> list[int]:
-    """The row sets of UAV k's sorties behind ``flights[class][mask]`` (one set without swaps)."""
+    """The row sets of UAV k's sorties behind ``flights[class][mask]``, in flying order (one set without swaps).
+
+    A first sortie may hold the set's first few target rows (in priority order) and then,
+    only if it holds all of them, other rows (:func:`_sortie_table`).
+    """
     if not mask or not in_sorties(graph):
         return [mask] if mask else []
     c, lim, swap = tours.cls[k], graph.max_flight_time_min, graph.battery_swap_min
-    one, s = tours.tour[c], flights[c]
+    one, s = np.where(tours.tour[tours.cls[k]] > lim + 1e-9, INF, tours.tour[c]), flights[c]
+    order = list(tours.prio.rows) if tours.prio is not None else []
     out = []
     while mask:
-        if one[mask] <= lim + 1e-9 and one[mask] <= s[mask] + 1e-9 * max(1.0, s[mask]):
-            out.append(mask)
-            break
-        T = submasks(mask)[1:-1]  # proper, non-empty
-        vals = np.where(one[T] > lim + 1e-9, INF, one[T]) + swap + s[mask ^ T]
+        if one[mask] <= s[mask] * (1 + 1e-9) + 1e-12:
+            return out + [mask]
+        mine = [r for r in order if mask >> r & 1]
+        heads = [sum(1 << r for r in mine[:j]) for j in range(1, len(mine))]
+        T = submasks(mask ^ sum(1 << r for r in mine))[:-1] | sum(1 << r for r in mine)  # all targets + some rows
+        T = np.concatenate([np.asarray(heads, dtype=np.int64), T[T != 0]])
+        vals = one[T] + swap + s[mask ^ T]
         a = int(T[int(np.argmin(vals))])
         out.append(a)
         mask ^= a
@@ -343,8 +380,8 @@ def _why_infeasible(graph: Graph, tours: Tours, prio: PriorityRows | None) -> st
 
 
 def dp_graph(problem: Problem) -> Graph:
-    """The graph the DP solves: the one with battery swaps where it plans the sorties (no targets)."""
-    return problem.sorties if problem.sorties is not None and problem.prio is None else problem.graph
+    """The graph the DP solves: the one with the flight limit and battery swaps when there are swaps."""
+    return problem.sorties if problem.sorties is not None else problem.graph
 
 
 def _solve(problem: Problem, params: ExactParams, budget: Budget, seed: int) -> Plan:

@@ -217,15 +217,23 @@ def _time_in_sorties(g, k, cut):
     return g.delay(k + 1) + sum(g.flight(k, s) for s in cut) + g.battery_swap_min * (len(cut) - 1)
 
 
-def _sortie_optimum(g):
+def _sortie_optimum(g, prio=None):
     """The optimum with sorties by brute force: every assignment of rows to UAVs, every order and
-    direction of each UAV's rows, each cut into sorties optimally (cut_sorties, itself brute-forced)."""
+    direction of each UAV's rows, each cut into sorties optimally (cut_sorties, itself brute-forced).
+    With ``prio`` (targets first): each UAV's target rows come first, in priority order, entered
+    from their fixed ends, at most ``max_per_uav`` targets each."""
     import math
 
     from cppmodel.routing.sorties import cut_sorties
 
     R, M = g.n_rows, g.uavs
+    rank = {r: i for i, r in enumerate(prio.rows)} if prio is not None else {}
     best_of = {}
+
+    def targets_first(perm, dirs):
+        mine = [i for i, r in enumerate(perm) if r in rank]
+        return (mine == list(range(len(mine))) and [rank[perm[i]] for i in mine] == sorted(rank[perm[i]] for i in mine)
+                and all(dirs[i] == prio.reversed[rank[perm[i]]] for i in mine))
 
     def time_of(k, rows):
         if not rows:
@@ -233,8 +241,14 @@ def _sortie_optimum(g):
         key = (k, rows)
         if key not in best_of:
             best = math.inf
+            if prio is not None and prio.max_per_uav is not None and \
+                    sum(prio.counts[rank[r]] for r in rows if r in rank) > prio.max_per_uav:
+                best_of[key] = best
+                return best
             for perm in itertools.permutations(rows):
                 for dirs in itertools.product((False, True), repeat=len(perm)):
+                    if rank and not targets_first(perm, dirs):
+                        continue
                     cut = cut_sorties(g, k, list(zip(perm, dirs)))
                     if cut is not None:
                         best = min(best, _time_in_sorties(g, k, cut))
@@ -310,6 +324,36 @@ def test_exact_plans_sorties_at_the_brute_force_optimum(seed):
 
 
 @pytest.mark.parametrize("seed", range(16))
+def test_priority_exact_plans_sorties_at_the_brute_force_optimum(seed):
+    """With targets, battery swaps and a cap per UAV, priority-exact's sortie tables (target rows
+    opening the first sortie, or the first few) give the brute-force optimum with targets first."""
+    import numpy as np
+
+    from cppmodel.methods.exact import solve_exact
+    from cppmodel.plans.targets import PriorityRows, targets_first_ok
+
+    rng = np.random.default_rng(900 + seed)
+    n, m = int(rng.integers(3, 6)), int(rng.integers(1, 3))
+    rows = [((100.0 + float(x), 150.0 * i + 100.0), (100.0 + float(x) + float(ln), 150.0 * i + 100.0))
+            for i, (x, ln) in enumerate(zip(rng.uniform(0, 300, n), rng.uniform(400, 1500, n)))]
+    g0 = graph_of(rows_instance(rows, uavs=m, operators=1))
+    alone = max(g0.flight(0, [(r, v)]) for r in range(n) for v in (False, True))
+    g = replace(g0, max_flight_time_min=float(rng.uniform(1.0, 2.0)) * alone,
+                battery_swap_min=float(rng.uniform(0.0, 8.0)))
+    t = int(rng.integers(1, 4))
+    chosen = [int(r) for r in rng.choice(n, t, replace=False)]
+    prio = PriorityRows(tuple(chosen), tuple(bool(v) for v in rng.integers(0, 2, t)),
+                        tuple(int(c) for c in rng.integers(1, 3, t)), int(rng.integers(2, 5)) if seed % 2 else None)
+    best = _sortie_optimum(g, prio)
+    plan = solve_exact(g, prio=prio)
+    if not np.isfinite(best):
+        assert not plan.has_routes
+        return
+    assert plan.status == "optimal" and plan.makespan_min == pytest.approx(best, rel=1e-9)
+    assert plan_problems(plan, g) == [] and not targets_first_ok(plan, prio)
+
+
+@pytest.mark.parametrize("seed", range(16))
 def test_split_in_sorties_is_the_best_contiguous_split(seed):
     """For a fixed order of rows, split_in_sorties's makespan is the least over every way of giving
     consecutive blocks to the UAVs in launch order, each block's time counted with its best sorties;
@@ -380,11 +424,14 @@ def test_sorties_without_targets_are_cut_again_with_the_swaps():
 
 
 def test_targets_first_sorties_are_cut_again_keeping_each_owners_targets_first():
-    """With targets, priority-exact's plan in sorties is cut again with the swaps counted where that is
-    shorter, each owner still flying its target rows first (the pipeline checks targets-first too)."""
+    """With targets, priority-exact's one-battery optimum in sorties is cut again with the swaps counted
+    where that is shorter, each owner still flying its target rows first, and is never shorter than
+    priority-exact's optimum with sorties (which the pipeline now plans)."""
     import numpy as np
 
     from conftest import parallel_rows
+    from cppmodel.methods.exact import solve_exact
+    from cppmodel.pipeline import in_sorties
     from cppmodel.plans.targets import priority_rows, targets_first_ok
 
     shorter = 0
@@ -396,11 +443,17 @@ def test_targets_first_sorties_are_cut_again_keeping_each_owners_targets_first()
         inst = rows_instance(rows, uavs=int(rng.integers(2, 4)), operators=1, max_flight=float(rng.uniform(6, 12)),
                              targets=targets)
         inst = replace(inst, fleet=replace(inst.fleet, battery_swap_min=float(rng.uniform(2, 8))))
-        r = run(inst, "priority-exact")
-        prio = priority_rows(inst, r.sweep.rows, r.rule, 3)
-        assert plan_problems(r.plan, r.graph) == [] and not targets_first_ok(r.plan, prio)
-        before = r.plan.stats.get("sortie_resplit_from_min")
-        shorter += before is not None and r.plan.makespan_min < before - 1e-9
+        optimum = run(inst, "priority-exact")
+        if not optimum.plan.has_routes:  # a row no battery can fly
+            continue
+        prio = priority_rows(inst, optimum.sweep.rows, optimum.rule, 3)
+        assert not targets_first_ok(optimum.plan, prio) and optimum.plan.status == "optimal"
+        g = optimum.graph
+        plan = in_sorties(solve_exact(replace(g, max_flight_time_min=None), prio=prio), g, prio)
+        assert plan_problems(plan, g) == [] and not targets_first_ok(plan, prio)
+        assert plan.makespan_min >= optimum.plan.makespan_min - 1e-9
+        before = plan.stats.get("sortie_resplit_from_min")
+        shorter += before is not None and plan.makespan_min < before - 1e-9
     assert shorter >= 1
 
 
