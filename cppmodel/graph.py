@@ -87,6 +87,11 @@ class Graph:
         return (float(self.points[0, 0]), float(self.points[0, 1]))
 
     @property
+    def multi_sortie(self) -> bool:
+        """Whether a UAV may fly several sorties: a flight limit and battery swaps."""
+        return self.max_flight_time_min is not None and self.battery_swap_min is not None
+
+    @property
     def has_wind(self) -> bool:
         return self.wind != (0.0, 0.0)
 

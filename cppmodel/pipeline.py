@@ -88,7 +88,7 @@ def run(inst: Instance, method: str, cfg: Config | None = None, *, seed: int = 0
         raise InputError(f"{inst.path}: method {method} needs [[targets]] in the instance; use method exact.")
     params = registry.params_for(m, cfg, model=model)
     budget = budget or registry.budget_for(m, params, cfg, time_limit_s, iterations)
-    sorties = graph.battery_swap_min is not None and graph.max_flight_time_min is not None
+    sorties = graph.multi_sortie
     solve_graph = replace(graph, max_flight_time_min=None) if sorties else graph
     problem = Problem(inst.name, solve_graph, prio if m.targets != "ignore" else None, cfg.solver, progress,
                       lambda name: registry.params_for(registry.get(name), cfg), graph if sorties else None)

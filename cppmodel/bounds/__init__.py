@@ -131,7 +131,7 @@ def workload(graph: Graph, prio=None) -> float:
             best = min(best, _least_time(graph, w, d[:m]))
     if not np.isfinite(best):
         return float(out_and_back(graph, prio))
-    if graph.battery_swap_min is not None and lim is not None:
+    if graph.multi_sortie:
         best = max(best, _sortie_workload(graph, rows + x.sum(), ret, out, d))
     return float(best)
 

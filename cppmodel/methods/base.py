@@ -57,7 +57,7 @@ class Problem:
         methods that run others (``auto``, a warm start).
     sorties : Graph or None
         With a flight limit and battery swaps, the graph that keeps both, for a method
-        that plans the sorties itself (``exact`` without targets); ``graph`` then has no
+        that plans the sorties itself (``exact``, ``priority-exact``); ``graph`` then has no
         flight limit, and the pipeline cuts the other methods' plans into sorties.
     """
 

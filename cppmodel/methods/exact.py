@@ -167,7 +167,7 @@ def solve_exact(graph: Graph, *, instance: str = "", prio: PriorityRows | None =
         return no_plan(instance=instance, method=method, status="no_solution", message=why,
                        solve_seconds=time.perf_counter() - t0)
     tours = Tours(graph, prio)
-    flights = _flights(graph, tours, INF)
+    flights = _flights(graph, tours)
     z = _block_incumbent(graph, tours, flights) if prune else INF
     kept = _useful_uavs(graph, tours, flights, z)
     best, part = partition([_cost(graph, tours, flights, k) for k in kept], z, low_bits)
@@ -184,33 +184,33 @@ def solve_exact(graph: Graph, *, instance: str = "", prio: PriorityRows | None =
              "incumbent": float(z)}
     done = dict(instance=instance, method=method, status="optimal", bound_min=best,
                 solve_seconds=time.perf_counter() - t0, solver="dp")
-    if in_sorties(graph):
+    if graph.multi_sortie:
         sorties = [[tours.sequence(k, a) for a in _sorties_of(graph, tours, flights, k, masks[k])]
                    for k in range(graph.uavs)]
         return make_plan(graph, [], sorties=sorties, stats={**stats, "planned_sorties": True}, **done)
     return make_plan(graph, [tours.sequence(k, masks[k]) for k in range(graph.uavs)], stats=stats, **done)
 
 
-def in_sorties(graph: Graph) -> bool:
-    """Whether UAVs may fly several sorties (a flight limit and battery swaps)."""
-    return graph.max_flight_time_min is not None and graph.battery_swap_min is not None
-
-
-def _flights(graph: Graph, tours: Tours, z: float) -> dict[int, np.ndarray]:
+def _flights(graph: Graph, tours: Tours) -> dict[int, np.ndarray]:
     """Per speed class, every row set's least flight within the flight limit (inf where none keeps it).
 
     One closed route (``tours.tour``); with battery swaps, the best sorties and swaps
-    between them, :func:`_sortie_table`. Entries above ``z`` may be inf.
+    between them, :func:`_sortie_table`.
     """
-    lim = graph.max_flight_time_min
     out = {}
-    for c, tour in tours.tour.items():
-        one = tour if lim is None else np.where(tour > lim + 1e-9, INF, tour)
-        out[c] = _sortie_table(graph, tours, one, z) if in_sorties(graph) else one
+    for c in tours.tour:
+        one = _one_sortie(graph, tours, c)
+        out[c] = _sortie_table(graph, tours, one) if graph.multi_sortie else one
     return out
 
 
-def _sortie_table(graph: Graph, tours: Tours, one: np.ndarray, z: float) -> np.ndarray:
+def _one_sortie(graph: Graph, tours: Tours, c: int) -> np.ndarray:
+    """Class c's tours, inf above the flight limit."""
+    lim = graph.max_flight_time_min
+    return tours.tour[c] if lim is None else np.where(tours.tour[c] > lim + 1e-9, INF, tours.tour[c])
+
+
+def _sortie_table(graph: Graph, tours: Tours, one: np.ndarray) -> np.ndarray:
     """Every row set's best sorties: flights plus ``swap`` per landing, targets first.
 
     Over the rows without targets (indexed like ``tours.full``): ``s(F) = min(t(F), min over
@@ -227,7 +227,7 @@ def _sortie_table(graph: Graph, tours: Tours, one: np.ndarray, z: float) -> np.n
     t[0] = INF  # a sortie flies at least one row
     free = t.copy()
     while True:
-        more = np.minimum(free, convolve(free + swap, t, z, op=np.add))
+        more = np.minimum(free, convolve(free + swap, t, op=np.add))
         if not (more < free).any():
             break
         free = more
@@ -246,7 +246,7 @@ def _sortie_table(graph: Graph, tours: Tours, one: np.ndarray, z: float) -> np.n
             if prio.max_per_uav is not None and sum(prio.counts[i] for i in q) > prio.max_per_uav:
                 by_targets[q] = np.full(len(full), INF)
                 continue
-            best = convolve(one[qmask | full], after, z, op=np.add)  # all of Q in the first sortie
+            best = convolve(one[qmask | full], after, op=np.add)  # all of Q in the first sortie
             for j in range(1, size):  # only q[:j] in the first sortie
                 best = np.minimum(best, one[sum(1 << prio.rows[i] for i in q[:j])] + swap + by_targets[q[j:]])
             by_targets[q] = best
@@ -260,10 +260,10 @@ def _sorties_of(graph: Graph, tours: Tours, flights: dict, k: int, mask: int) ->
     A first sortie may hold the set's first few target rows (in priority order) and then,
     only if it holds all of them, other rows (:func:`_sortie_table`).
     """
-    if not mask or not in_sorties(graph):
+    if not mask or not graph.multi_sortie:
         return [mask] if mask else []
-    c, lim, swap = tours.cls[k], graph.max_flight_time_min, graph.battery_swap_min
-    one, s = np.where(tours.tour[tours.cls[k]] > lim + 1e-9, INF, tours.tour[c]), flights[c]
+    c, swap = tours.cls[k], graph.battery_swap_min
+    one, s = _one_sortie(graph, tours, c), flights[c]
     order = list(tours.prio.rows) if tours.prio is not None else []
     out = []
     while mask:
