@@ -265,26 +265,30 @@ def in_sorties(plan: Plan, graph: Graph, prio=None) -> Plan:
     keeping its target rows first (``stats.sortie_resplit_from_min``: the makespan before).
     """
     from cppmodel.plans.plan import make_plan
-    from cppmodel.routing.sorties import cut_sorties, worst_row
+    from cppmodel.routing.sorties import cut_sorties, hand_over
 
-    sorties = []
-    for k, seq in enumerate(plan.sequences()):
-        cut = cut_sorties(graph, k, seq)
-        if cut is None:
-            r, need = worst_row(graph)
-            return no_plan(instance=plan.instance, method=plan.method, status="no_solution",
-                           solve_seconds=plan.solve_seconds, solver=plan.solver, stats=plan.stats,
-                           message=f"row {r} alone needs {need:.2f} min of flight (out and back), more than "
-                                   f"max_flight_time_min = {graph.max_flight_time_min:g}: no sortie can fly it")
-        sorties.append(cut)
+    handed = hand_over(graph, plan.sequences(), prio)
+    if handed is None:
+        return no_plan(instance=plan.instance, method=plan.method, status="no_solution",
+                       solve_seconds=plan.solve_seconds, solver=plan.solver, stats=plan.stats,
+                       message="a target row that its owner cannot fly within max_flight_time_min = "
+                               f"{graph.max_flight_time_min:g} has no other UAV that can and has room for its "
+                               "targets (max_targets_per_uav)")
+    seqs, moved = handed
+    stats, status = dict(plan.stats), plan.status
+    if moved:
+        stats["handed_over_rows"], status = moved, "feasible"
+    sorties = [cut_sorties(graph, k, seq) for k, seq in enumerate(seqs)]
+    if any(cut is None for cut in sorties):
+        raise PlanError("a row handed over cannot be flown by its new UAV")  # hand_over checked each one
     n = [len(s) for s in sorties]
     if max(n, default=1) <= 1:
         return make_plan(graph, [], sorties=sorties, instance=plan.instance, method=plan.method,
-                         status=plan.status, bound_min=plan.bound_min, solve_seconds=plan.solve_seconds,
-                         solver=plan.solver, message=plan.message, stats=plan.stats)
+                         status=status, bound_min=plan.bound_min, solve_seconds=plan.solve_seconds,
+                         solver=plan.solver, message=plan.message, stats=stats)
     from cppmodel.bounds import lower_bound
 
-    bound, stats = plan.bound_min, dict(plan.stats)
+    bound = plan.bound_min
     again = _resplit_in_sorties(graph, sorties, prio) if graph.n_rows <= RESPLIT_MAX_ROWS else None
     if again is not None:
         before = make_plan(graph, [], sorties=sorties, instance=plan.instance, method=plan.method).makespan_min
@@ -295,7 +299,8 @@ def in_sorties(plan: Plan, graph: Graph, prio=None) -> Plan:
     counted, name = lower_bound(graph, prio)
     if bound is None or counted > bound:
         bound, stats["bound_from"] = counted, f"{name} with sorties"
-    note = (f"flown in sorties ({', '.join(f'UAV {k + 1}: {c}' for k, c in enumerate(n) if c > 1)}), "
+    handed_note = f"rows {', '.join(map(str, moved))} handed to UAVs fast enough to fly them alone, " if moved else ""
+    note = (f"flown in sorties ({', '.join(f'UAV {k + 1}: {c}' for k, c in enumerate(n) if c > 1)}), {handed_note}"
             f"{graph.battery_swap_min:g} min on the ground per battery swap; the bound "
             + ("counts the sorties and swaps each UAV's flight needs" if stats.get("bound_from", "").endswith("sorties")
                else "is the one-battery problem's"))

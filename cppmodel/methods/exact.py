@@ -367,15 +367,20 @@ def _used_first(graph: Graph, tours: Tours, flights: dict, masks: list[int]) -> 
 def _why_infeasible(graph: Graph, tours: Tours, prio: PriorityRows | None) -> str:
     """One sentence on why no plan exists (the flight limit or the target cap)."""
     lim = graph.max_flight_time_min
-    if lim is not None:
-        why = unflyable_row(graph)
-        if why:
-            return why
+    why = unflyable_row(graph) if lim is not None else None
+    if why:
+        return why
+    cap = prio.max_per_uav if prio is not None else None
+    if cap is not None and (max(prio.counts) > cap or sum(prio.counts) > cap * graph.uavs):
+        return (f"{sum(prio.counts)} targets cannot be shared among {graph.uavs} UAVs with at most "
+                f"{cap} targets each{' (one row holds %d)' % max(prio.counts) if max(prio.counts) > cap else ''}; "
+                "add UAVs or cluster the targets.")
+    if lim is not None and not graph.multi_sortie:
         return (f"the rows cannot be split among {graph.uavs} UAVs so that each flies at most "
                 f"max_flight_time_min = {lim:g} min; add UAVs or raise the limit.")
-    if prio is not None and prio.max_per_uav is not None:
-        return (f"{sum(prio.counts)} targets cannot be shared among {graph.uavs} UAVs with at most "
-                f"{prio.max_per_uav} targets each; add UAVs or cluster the targets.")
+    if prio is not None:
+        return (f"no feasible plan exists: the targets cannot be shared among {graph.uavs} UAVs within "
+                "max_targets_per_uav, or no owner can fly its target rows first within max_flight_time_min.")
     return "no feasible plan exists."
 
 

@@ -163,6 +163,48 @@ def sortie_flights(graph: Graph, room) -> np.ndarray:
     return np.clip(room[:, None] - np.arange(n)[None, :] * (lim + swap), 0.0, lim)
 
 
+def hand_over(graph: Graph, seqs: list[Seq], prio=None) -> tuple[list[Seq], list[int]] | None:
+    """Each UAV's rows with the rows it alone cannot fly in one sortie flipped or handed to one that can.
+
+    A plan made without the flight limit may give a slow UAV a row that only a faster one
+    flies out and back within the limit (mixed airspeeds); no cut into sorties then keeps
+    it. Such a row is appended to a UAV that can fly it and is done first (delay +
+    one-battery flight); a target row keeps its entry end and goes into its new owner's
+    targets in priority order, within ``max_per_uav``. (Flying it the other way never
+    helps: in a uniform wind a closed flight takes as long either way round, its time being
+    an even function of each leg plus a term linear in the legs, which add up to zero.)
+    Returns the sequences and the rows handed over, or None when some row has no taker.
+    """
+    lim = graph.max_flight_time_min
+    rank = {r: i for i, r in enumerate(prio.rows)} if prio is not None else {}
+    out, moved = [list(q) for q in seqs], []
+
+    def fits(k: int, r: int, v: bool) -> bool:
+        return graph.flight(k, [(r, v)]) <= lim + 1e-9
+
+    def load(k: int) -> int:
+        return sum(prio.counts[rank[r]] for r, _ in out[k] if r in rank)
+
+    for k in range(len(out)):
+        for at, (r, v) in reversed(list(enumerate(out[k]))):
+            if fits(k, r, v):
+                continue
+            ways = [(j, w) for j in range(graph.uavs) for w in ((v,) if r in rank else (v, not v)) if fits(j, r, w)]
+            if r in rank and prio.max_per_uav is not None:
+                ways = [(j, w) for j, w in ways if load(j) + prio.counts[rank[r]] <= prio.max_per_uav]
+            if not ways:
+                return None
+            j, w = min(ways, key=lambda jw: (graph.delay(jw[0] + 1) + graph.flight(jw[0], out[jw[0]]), jw[0]))
+            del out[k][at]
+            if r in rank:  # among j's target rows, by priority
+                head = next((i for i, (q, _) in enumerate(out[j]) if q not in rank or rank[q] > rank[r]), len(out[j]))
+                out[j].insert(head, (r, w))
+            else:
+                out[j].append((r, w))
+            moved.append(r)
+    return out, moved
+
+
 def sortie_fleet(graph: Graph, horizon: float, ready=None) -> tuple[Graph, list[tuple[int, int]]]:
     """Every UAV's sorties as UAVs of their own, for a search that plans one battery per UAV.
 

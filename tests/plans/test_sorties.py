@@ -560,3 +560,57 @@ def test_targets_first_with_the_fleet_of_sorties(monkeypatch):
         assert r.plan.makespan_min <= alone.makespan_min + 1e-9
         shorter += r.plan.makespan_min < alone.makespan_min - 1e-9
     assert shorter >= 3
+
+
+MIXED_ROWS = [((80.936, 75.0), (849.168, 75.0)), ((4.958, 225.0), (1775.924, 225.0)),
+              ((273.827, 375.0), (1527.963, 375.0)), ((218.849, 525.0), (1452.350, 525.0)),
+              ((280.522, 675.0), (1779.024, 675.0))]
+
+
+@pytest.mark.parametrize("method", ["fast", "serpentine", "gd"])
+def test_a_row_only_the_faster_uav_can_fly_is_handed_to_it(method):
+    """Speeds 15 and 9 m/s and a battery only the fast UAV flies the longest rows with: a method
+    planning one battery may give the slow UAV such a row; the row goes to the fast UAV (found by a
+    helper's fuzzing: it was no_solution, 'row 4 alone needs 4.59 min ... more than 4.75')."""
+    inst = rows_instance(MIXED_ROWS, uavs=2, operators=2, speed=[15.0, 9.0], max_flight=4.751976589676252)
+    inst = replace(inst, fleet=replace(inst.fleet, battery_swap_min=2.0))
+    r = run(inst, method)
+    assert r.plan.status == "feasible" and plan_problems(r.plan, r.graph) == []
+    assert r.plan.makespan_min >= _sortie_optimum(r.graph) - 1e-9
+
+
+def test_hand_over_flips_or_hands_rows_and_keeps_targets_first():
+    """A row its UAV cannot fly alone is handed to a UAV that can (the one done first); a target row
+    keeps its entry end, goes among its new owner's targets by priority, and only to a UAV with room
+    under max_per_uav. A row's out and back takes as long either way round, even in wind."""
+    from cppmodel.plans.targets import PriorityRows
+    from cppmodel.routing.sorties import hand_over
+
+    g = graph_of(rows_instance(MIXED_ROWS, uavs=3, operators=3, speed=[15.0, 9.0, 15.0], max_flight=4.751976589676252))
+    g = replace(g, battery_swap_min=2.0)
+    slow_cannot = [r for r in range(5) if min(g.flight(1, [(r, v)]) for v in (False, True)) > 4.751976589676252]
+    slow_can = [r for r in range(5) if max(g.flight(1, [(r, v)]) for v in (False, True)) <= 4.751976589676252]
+    assert slow_cannot and slow_can
+    windy = replace(g, wind=(250.0, 150.0))
+    for q in range(5):
+        assert windy.flight(1, [(q, False)]) == pytest.approx(windy.flight(1, [(q, True)]), rel=1e-12)
+    r = slow_cannot[0]
+    seqs, moved = hand_over(g, [[(0, False)], [(r, False), (slow_can[0], False)], []])
+    assert moved == [r] and seqs[1] == [(slow_can[0], False)] and [q for q, _ in seqs[2]] == [r]
+    prio = PriorityRows((0, r), (False, True), (1, 1), 1)
+    seqs, moved = hand_over(g, [[(0, False)], [(r, True)], []], prio)
+    assert moved == [r] and seqs[0] == [(0, False)] and seqs[2] == [(r, True)]  # UAV 1 has no room left
+    assert hand_over(g, [[(0, False)], [(r, True)], [(3, False)]],
+                     PriorityRows((0, 3, r), (False, False, True), (1, 1, 1), 1)) is None
+
+
+def test_infeasible_targets_are_named_not_the_battery():
+    """With battery swaps the flight limit is no reason for infeasibility: a row holding more
+    targets than a UAV may own is (it was reported as rows that 'cannot be split ... max_flight_time_min')."""
+    from cppmodel.methods.exact import solve_exact
+    from cppmodel.plans.targets import PriorityRows
+
+    g = replace(graph_of(rows_instance(ROWS, uavs=2, max_flight=7.0)), battery_swap_min=3.0)
+    plan = solve_exact(g, prio=PriorityRows((0, 3), (False, False), (2, 1), 1))
+    assert plan.status == "infeasible" and "one row holds 2" in plan.message
+    assert "max_flight_time_min" not in plan.message
