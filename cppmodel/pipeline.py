@@ -257,12 +257,15 @@ def in_sorties(plan: Plan, graph: Graph, prio=None) -> Plan:
     """A plan made without the flight limit, each UAV's rows cut into sorties that keep it.
 
     The method planned as if one battery flew everything; landing between rows costs
-    ``battery_swap_min`` per landing. Its bound (the relaxed problem's) stays valid, and
-    where sorties were needed it is raised to the cheap bounds that count the sorties and
-    swaps each UAV's flight needs (:func:`cppmodel.routing.sorties.flight_budget`); such a
-    plan is no longer proven optimal (``feasible``, gap from the better bound). The UAVs'
-    shares are then cut again with the swaps counted, where that is shorter, each owner
-    keeping its target rows first (``stats.sortie_resplit_from_min``: the makespan before).
+    ``battery_swap_min`` per landing. A row its UAV alone cannot fly within the battery
+    (a slow UAV, mixed airspeeds) first goes to one that can
+    (:func:`cppmodel.routing.sorties.hand_over`, ``stats.handed_over_rows``). The plan's bound
+    (the relaxed problem's) stays valid, and where sorties were needed it is raised to the
+    cheap bounds that charge every sortie its legs out and home and the swaps
+    (:func:`cppmodel.routing.sorties.sortie_flights`); such a plan is no longer proven
+    optimal (``feasible``, gap from the better bound). The UAVs' shares are then cut again
+    with the swaps counted, where that is shorter, each owner keeping its target rows first
+    (``stats.sortie_resplit_from_min``: the makespan before).
     """
     from cppmodel.plans.plan import make_plan
     from cppmodel.routing.sorties import cut_sorties, hand_over
