@@ -113,7 +113,7 @@ def summary(run: Run) -> str:
         lines.append(f"{u.uav:>4} {u.launch_delay_min:>7.3f} {u.flight_min:>8.4f} {u.time_min:>8.4f}  {rows}")
         if len(u.sorties) > 1:
             lines.append(f"{'':>30}{len(u.sorties)} sorties of " + ", ".join(f"{f:.2f}" for f in u.sorties)
-                         + f" min, {len(u.sorties) - 1} battery swaps")
+                         + f" min, {len(u.sorties) - 1} battery swap{'s' if len(u.sorties) > 2 else ''}")
     for t in p.targets:
         when = "-" if t.detection_time_min is None else f"{t.detection_time_min:.3f} min"
         seen = "" if t.in_footprint is not False else f" (nominal: row {t.row} passes {t.offset_m:.0f} m away, outside the footprint)"

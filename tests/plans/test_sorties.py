@@ -614,3 +614,15 @@ def test_infeasible_targets_are_named_not_the_battery():
     plan = solve_exact(g, prio=PriorityRows((0, 3), (False, False), (2, 1), 1))
     assert plan.status == "infeasible" and "one row holds 2" in plan.message
     assert "max_flight_time_min" not in plan.message
+
+
+def test_the_summary_lists_each_uavs_sorties_and_swaps(tmp_path):
+    """The text summary gives each UAV's sortie flights and its swaps, singular for one."""
+    import re
+
+    proc = cli("solve", sortie_instance(tmp_path), "--method", "exact")
+    assert proc.returncode == 0, proc.stderr
+    found = re.search(r"(\d+) sorties of [\d., ]+ min, (\d+) battery swap(s?)\b", proc.stdout)
+    assert found, proc.stdout
+    n, swaps, plural = int(found[1]), int(found[2]), found[3]
+    assert swaps == n - 1 and (plural == "s") == (swaps > 1)
