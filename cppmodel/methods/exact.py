@@ -22,7 +22,7 @@ Battery swaps (a flight limit and ``battery_swap_min``) change stage 1 only: ``t
 becomes the best sorties over S, ``s(S) = min(t(S), min over T ⊂ S of t(T) + swap +
 s(S minus T))`` with t the one-sortie flight (inf above the limit), a (min, +) subset
 convolution repeated once per sortie the best plans need; with targets, a UAV's target
-rows open its first sortie, or its first few sorties (:func:`_sortie_table`). The plan
+rows open its first sortie, or its first few sorties (:func:`~cppmodel.routing.sortietours.sortie_table`). The plan
 lists each UAV's sorties (``stats.planned_sorties``) and is the optimum with sorties.
 About 1-2 s at 16 rows, two to three times the one-battery DP.
 
@@ -49,7 +49,6 @@ with the estimate of :func:`memory_mb` checked before anything is allocated.
 
 from __future__ import annotations
 
-import itertools
 import time
 from dataclasses import dataclass
 
@@ -58,7 +57,8 @@ import numpy as np
 from cppmodel.budget import Budget
 from cppmodel.graph import Graph
 from cppmodel.methods.base import Method, Problem, param
-from cppmodel.routing.partition import DEFAULT_LOW_BITS, convolve, partition, submasks
+from cppmodel.routing.partition import DEFAULT_LOW_BITS, partition
+from cppmodel.routing.sortietours import one_sortie, sortie_table, sorties_of
 from cppmodel.routing.split import unflyable_row
 from cppmodel.routing.tours import Tours, speed_classes
 from cppmodel.plans.plan import Plan, make_plan, no_plan
@@ -185,7 +185,7 @@ def solve_exact(graph: Graph, *, instance: str = "", prio: PriorityRows | None =
     done = dict(instance=instance, method=method, status="optimal", bound_min=best,
                 solve_seconds=time.perf_counter() - t0, solver="dp")
     if graph.multi_sortie:
-        sorties = [[tours.sequence(k, a) for a in _sorties_of(graph, tours, flights, k, masks[k])]
+        sorties = [[tours.sequence(k, a) for a in sorties_of(graph, tours, flights, k, masks[k])]
                    for k in range(graph.uavs)]
         return make_plan(graph, [], sorties=sorties, stats={**stats, "planned_sorties": True}, **done)
     return make_plan(graph, [tours.sequence(k, masks[k]) for k in range(graph.uavs)], stats=stats, **done)
@@ -195,88 +195,12 @@ def _flights(graph: Graph, tours: Tours) -> dict[int, np.ndarray]:
     """Per speed class, every row set's least flight within the flight limit (inf where none keeps it).
 
     One closed route (``tours.tour``); with battery swaps, the best sorties and swaps
-    between them, :func:`_sortie_table`.
+    between them, :func:`~cppmodel.routing.sortietours.sortie_table`.
     """
     out = {}
     for c in tours.tour:
-        one = _one_sortie(graph, tours, c)
-        out[c] = _sortie_table(graph, tours, one) if graph.multi_sortie else one
-    return out
-
-
-def _one_sortie(graph: Graph, tours: Tours, c: int) -> np.ndarray:
-    """Class c's tours, inf above the flight limit."""
-    lim = graph.max_flight_time_min
-    return tours.tour[c] if lim is None else np.where(tours.tour[c] > lim + 1e-9, INF, tours.tour[c])
-
-
-def _sortie_table(graph: Graph, tours: Tours, one: np.ndarray) -> np.ndarray:
-    """Every row set's best sorties: flights plus ``swap`` per landing, targets first.
-
-    Over the rows without targets (indexed like ``tours.full``): ``s(F) = min(t(F), min over
-    A ⊂ F of t(A) + swap + s(F minus A))``, t the one-sortie flight (inf above the limit), a
-    (min, +) subset convolution repeated until no set gets cheaper (once per sortie the best
-    plans need, O(3^F) each). A set that also holds target rows Q (in priority order) is
-    flown targets first: either its first sortie flies all of Q (first) and some rows A of F,
-    then sorties over the rest of F (one more convolution per Q), or its first sortie flies
-    only the first few targets of Q and the rest follows, targets first again (Q by size).
-    More targets than ``max_per_uav`` cost inf, as in the tours.
-    """
-    swap, prio, full = graph.battery_swap_min, tours.prio, tours.full
-    t = one[full].copy()
-    t[0] = INF  # a sortie flies at least one row
-    free = t.copy()
-    while True:
-        more = np.minimum(free, convolve(free + swap, t, op=np.add))
-        if not (more < free).any():
-            break
-        free = more
-    after = free + swap  # what sorties after a first one add
-    after[0] = 0.0
-    table = np.full(len(one), INF)
-    table[full] = free
-    table[0] = 0.0
-    if prio is None:
-        return table
-    by_targets = {(): free}
-    T = len(prio.rows)
-    for size in range(1, T + 1):
-        for q in itertools.combinations(range(T), size):
-            qmask = sum(1 << prio.rows[i] for i in q)
-            if prio.max_per_uav is not None and sum(prio.counts[i] for i in q) > prio.max_per_uav:
-                by_targets[q] = np.full(len(full), INF)
-                continue
-            best = convolve(one[qmask | full], after, op=np.add)  # all of Q in the first sortie
-            for j in range(1, size):  # only q[:j] in the first sortie
-                best = np.minimum(best, one[sum(1 << prio.rows[i] for i in q[:j])] + swap + by_targets[q[j:]])
-            by_targets[q] = best
-            table[qmask | full] = best
-    return table
-
-
-def _sorties_of(graph: Graph, tours: Tours, flights: dict, k: int, mask: int) -> list[int]:
-    """The row sets of UAV k's sorties behind ``flights[class][mask]``, in flying order (one set without swaps).
-
-    A first sortie may hold the set's first few target rows (in priority order) and then,
-    only if it holds all of them, other rows (:func:`_sortie_table`).
-    """
-    if not mask or not graph.multi_sortie:
-        return [mask] if mask else []
-    c, swap = tours.cls[k], graph.battery_swap_min
-    one, s = _one_sortie(graph, tours, c), flights[c]
-    order = list(tours.prio.rows) if tours.prio is not None else []
-    out = []
-    while mask:
-        if one[mask] <= s[mask] * (1 + 1e-9) + 1e-12:
-            return out + [mask]
-        mine = [r for r in order if mask >> r & 1]
-        heads = [sum(1 << r for r in mine[:j]) for j in range(1, len(mine))]
-        T = submasks(mask ^ sum(1 << r for r in mine))[:-1] | sum(1 << r for r in mine)  # all targets + some rows
-        T = np.concatenate([np.asarray(heads, dtype=np.int64), T[T != 0]])
-        vals = one[T] + swap + s[mask ^ T]
-        a = int(T[int(np.argmin(vals))])
-        out.append(a)
-        mask ^= a
+        one = one_sortie(graph, tours, c)
+        out[c] = sortie_table(graph, tours, one) if graph.multi_sortie else one
     return out
 
 
