@@ -402,7 +402,7 @@ def test_sorties_without_targets_are_cut_again_with_the_swaps():
 
     from conftest import parallel_rows
     from cppmodel.methods.exact import solve_exact
-    from cppmodel.pipeline import in_sorties
+    from cppmodel.sortieplan import in_sorties
 
     shorter = 0
     for seed in range(12):
@@ -431,7 +431,7 @@ def test_targets_first_sorties_are_cut_again_keeping_each_owners_targets_first()
 
     from conftest import parallel_rows
     from cppmodel.methods.exact import solve_exact
-    from cppmodel.pipeline import in_sorties
+    from cppmodel.sortieplan import in_sorties
     from cppmodel.plans.targets import priority_rows, targets_first_ok
 
     shorter = 0

@@ -1,0 +1,155 @@
+"""Plans flown in sorties: a one-battery plan cut into sorties, and the fleet of sorties.
+
+With ``[fleet] max_flight_time_min`` and ``battery_swap_min`` the methods that do not plan
+sorties themselves plan one battery per UAV; :func:`in_sorties` cuts such a plan into
+sorties (handing over rows a slow UAV cannot fly, cutting the UAVs' shares again with the
+swaps counted, raising the bound), and :func:`sortie_fleet` has ``fast`` plan every
+sortie as a UAV of its own and keeps that plan where it is shorter. Called by
+:func:`cppmodel.pipeline.run`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+from cppmodel.budget import Budget
+from cppmodel.config import Config
+from cppmodel.errors import PlanError
+from cppmodel.graph import Graph
+from cppmodel.methods import registry
+from cppmodel.methods.base import Problem
+from cppmodel.plans.plan import Plan, no_plan, relative_gap
+
+
+RESPLIT_MAX_ROWS = 3000  # the sortie-aware re-split is O(L^2 / M) per bisection step
+SORTIE_FLEET_HORIZON = 1.15  # sorties that would take off after this times the plan's makespan are left out
+SORTIE_FLEET_SWAPS = 1  # rounds of the UAV-order descent in fast's start (a fleet of sorties is a big fleet)
+
+
+def sortie_fleet(plan: Plan, one_battery: Plan, problem: Problem, graph: Graph, cfg: Config, budget: Budget,
+                  seed: int) -> Plan:
+    """``plan`` (a one-battery plan cut into sorties), or ``fast``'s plan for a fleet in which every
+    sortie is a UAV of its own (:func:`~cppmodel.routing.sorties.sortie_fleet`) where that is shorter;
+    up to ``RESPLIT_MAX_ROWS`` rows (3,000 rows and 20 UAVs: about 30 s against 5 s).
+
+    The method planned as if one battery flew everything; the fleet of sorties makes
+    ``fast`` weigh the flights out and home and the swaps of each sortie. Its plan, each
+    UAV flying its sorties' rows in turn, is cut into sorties again by :func:`in_sorties`.
+    With targets each owner of ``plan`` flies its target rows first, as it did there
+    (``max_per_uav`` kept): in a sortie of their own, after which its fleet sorties launch
+    (:func:`in_sorties` may then join them). ``stats.sortie_fleet_min``: the other
+    candidate's makespan.
+    """
+    from cppmodel.plans.plan import make_plan
+    from cppmodel.routing.sorties import join_sorties, sortie_fleet
+
+    if all(len(u.sorties) <= 1 for u in plan.uavs) or graph.n_rows > RESPLIT_MAX_ROWS:
+        return plan
+    heads = _target_heads(plan.sequences(), problem.prio)
+    first = [graph.flight(k, hd) if hd else 0.0 for k, hd in enumerate(heads)]
+    if max(first) > graph.max_flight_time_min + 1e-9:
+        return plan  # an owner's targets alone need more than one battery: its first sortie flies more
+    ready = [graph.delay(k + 1) + (t + graph.battery_swap_min if t else 0.0) for k, t in enumerate(first)]
+    fleet, owners = sortie_fleet(graph, plan.makespan_min * SORTIE_FLEET_HORIZON, ready)
+    fast = registry.get("fast")
+    params = replace(registry.params_for(fast, cfg), swaps=SORTIE_FLEET_SWAPS)
+    found = fast.solve(replace(problem, graph=fleet, prio=None), params, budget, seed)
+    if not found.has_routes:
+        return plan.with_(stats={**plan.stats, "sortie_fleet_min": None})
+    rest = join_sorties(owners, found.sequences(), graph.uavs)
+    targets = {r for hd in heads for r, _ in hd}
+    joined = make_plan(problem.graph, [hd + [x for x in seq if x[0] not in targets] for hd, seq in zip(heads, rest)],
+                       instance=plan.instance, method=plan.method, status=one_battery.status,
+                       bound_min=one_battery.bound_min, solve_seconds=one_battery.solve_seconds + found.solve_seconds,
+                       solver=one_battery.solver, message=one_battery.message, stats=one_battery.stats)
+    other = in_sorties(joined, graph, problem.prio)
+    if not other.has_routes or other.makespan_min >= plan.makespan_min - 1e-9:
+        return plan.with_(stats={**plan.stats, "sortie_fleet_min": other.makespan_min})
+    return other.with_(stats={**other.stats, "sortie_fleet_min": other.makespan_min,
+                              "sortie_fleet_from_min": plan.makespan_min},
+                       message=f"{other.message}; each sortie planned as a UAV of its own "
+                               f"({plan.makespan_min:.2f} min when one battery was planned)")
+
+
+def _target_heads(seqs: list, prio) -> list:
+    """Each UAV's target rows, which its sequence flies first (none without targets)."""
+    targets = set(prio.rows) if prio is not None else set()
+    return [seq[:next((i for i, (r, _) in enumerate(seq) if r not in targets), len(seq))] for seq in seqs]
+
+
+def _resplit_in_sorties(graph: Graph, sorties: list, prio=None) -> list | None:
+    """The UAVs' rows end to end cut again with their sorties and swaps counted
+    (:func:`cppmodel.routing.sorties.split_in_sorties`), each block cut into sorties; None
+    if no split fits. With targets each UAV keeps its target rows, first (its heads); the
+    other rows move."""
+    from cppmodel.routing.sorties import cut_sorties, split_in_sorties
+
+    seqs = [[x for s in cut for x in s] for cut in sorties]
+    heads = _target_heads(seqs, prio)
+    found = split_in_sorties(graph, [x for seq, hd in zip(seqs, heads) for x in seq[len(hd):]], heads)
+    if found is None:
+        return None
+    cuts = [cut_sorties(graph, k, block) for k, block in enumerate(found[1])]
+    return None if any(c is None for c in cuts) else cuts
+
+
+def in_sorties(plan: Plan, graph: Graph, prio=None) -> Plan:
+    """A plan made without the flight limit, each UAV's rows cut into sorties that keep it.
+
+    The method planned as if one battery flew everything; landing between rows costs
+    ``battery_swap_min`` per landing. A row its UAV alone cannot fly within the battery
+    (a slow UAV, mixed airspeeds) first goes to one that can
+    (:func:`cppmodel.routing.sorties.hand_over`, ``stats.handed_over_rows``). The plan's bound
+    (the relaxed problem's) stays valid, and where sorties were needed it is raised to the
+    cheap bounds that charge every sortie its legs out and home and the swaps
+    (:func:`cppmodel.routing.sorties.sortie_flights`); such a plan is no longer proven
+    optimal (``feasible``, gap from the better bound). The UAVs' shares are then cut again
+    with the swaps counted, where that is shorter, each owner keeping its target rows first
+    (``stats.sortie_resplit_from_min``: the makespan before).
+    """
+    from cppmodel.plans.plan import make_plan
+    from cppmodel.routing.sorties import cut_sorties, hand_over
+
+    handed = hand_over(graph, plan.sequences(), prio)
+    if handed is None:
+        return no_plan(instance=plan.instance, method=plan.method, status="no_solution",
+                       solve_seconds=plan.solve_seconds, solver=plan.solver, stats=plan.stats,
+                       message="a target row that its owner cannot fly within max_flight_time_min = "
+                               f"{graph.max_flight_time_min:g} has no other UAV that can and has room for its "
+                               "targets (max_targets_per_uav)")
+    seqs, moved = handed
+    stats, status = dict(plan.stats), plan.status
+    if moved:
+        stats["handed_over_rows"], status = moved, "feasible"
+    sorties = [cut_sorties(graph, k, seq) for k, seq in enumerate(seqs)]
+    if any(cut is None for cut in sorties):
+        raise PlanError("a row handed over cannot be flown by its new UAV")  # hand_over checked each one
+    n = [len(s) for s in sorties]
+    if max(n, default=1) <= 1:
+        return make_plan(graph, [], sorties=sorties, instance=plan.instance, method=plan.method,
+                         status=status, bound_min=plan.bound_min, solve_seconds=plan.solve_seconds,
+                         solver=plan.solver, message=plan.message, stats=stats)
+    from cppmodel.bounds import lower_bound
+
+    bound = plan.bound_min
+    again = _resplit_in_sorties(graph, sorties, prio) if graph.n_rows <= RESPLIT_MAX_ROWS else None
+    if again is not None:
+        before = make_plan(graph, [], sorties=sorties, instance=plan.instance, method=plan.method).makespan_min
+        after = make_plan(graph, [], sorties=again, instance=plan.instance, method=plan.method).makespan_min
+        if after < before - 1e-9:
+            sorties, stats["sortie_resplit_from_min"] = again, before
+            n = [len(s) for s in sorties]
+    counted, name = lower_bound(graph, prio)
+    if bound is None or counted > bound:
+        bound, stats["bound_from"] = counted, f"{name} with sorties"
+    handed_note = f"rows {', '.join(map(str, moved))} handed to UAVs fast enough to fly them alone, " if moved else ""
+    note = (f"flown in sorties ({', '.join(f'UAV {k + 1}: {c}' for k, c in enumerate(n) if c > 1)}), {handed_note}"
+            f"{graph.battery_swap_min:g} min on the ground per battery swap; the bound "
+            + ("counts the sorties and swaps each UAV's flight needs" if stats.get("bound_from", "").endswith("sorties")
+               else "is the one-battery problem's"))
+    out = make_plan(graph, [], sorties=sorties, instance=plan.instance, method=plan.method, status="feasible",
+                    bound_min=bound, solve_seconds=plan.solve_seconds, solver=plan.solver,
+                    message="; ".join(x for x in (plan.message, note) if x), stats=stats)
+    if out.makespan_min is not None and out.makespan_min < bound <= out.makespan_min * (1 + 1e-9):
+        bound = out.makespan_min  # equal up to rounding
+    return out.with_(bound_min=bound, gap=relative_gap(out.makespan_min, bound))
