@@ -172,6 +172,9 @@ def flatten(blocks: list[list[Row]], order: list[tuple[int, bool]]) -> list[Row]
     return [r for i, rev in order for r in (blocks[i][::-1] if rev else blocks[i])]
 
 
+TIE_M = 1e-9  # ends this close to equidistant are a tie: entered at the start, whatever the rounding
+
+
 def transitions_m(rows: list[Row] | tuple[Row, ...]) -> float:
     """Jumps of one serpentine through ``rows`` in their order, each entered at its nearer end.
 
@@ -190,6 +193,6 @@ def chain_m(starts, ends) -> float:
         for a, b in zip(starts[1:], ends[1:]):
             ds, de = math.dist(pos, a), math.dist(pos, b)
             total += min(ds, de)
-            pos = b if ds <= de else a
+            pos = b if ds <= de + TIE_M else a
         best = min(best, total)
     return best

@@ -12,10 +12,10 @@ import numpy as np
 import shapely
 from shapely.geometry import Polygon
 
-from cppmodel.area.frame import Sweep, direction, min_width_direction, row_count_and_spacing, width_at
+from cppmodel.area.frame import Sweep, direction, min_width_direction, row_count_and_spacing
 from cppmodel.area.lines import MIN_SEGMENT_M, Lines, line_rows, sweep_lines
 from cppmodel.area.model import Row
-from cppmodel.area.order import chain_m, chains, flatten, order_blocks, transitions_m
+from cppmodel.area.order import TIE_M, chain_m, chains, flatten, order_blocks, transitions_m
 
 MAX_EXACT = 12      # split-line angles whose flight best_length works out, in order of its bound
 AUTO_MARGIN = 0.005  # auto leaves eq 2's rows only for a flight 0.5 % shorter (or fewer rows than its cap)
@@ -52,61 +52,132 @@ def candidate_angles(poly: Polygon) -> list[float]:
     return out
 
 
-def score_angles(poly: Polygon, angles: list[float], footprint_m: float, overlap: float) -> np.ndarray:
+def score_angles(poly: Polygon, angles: list[float], footprint_m: float, overlap: float,
+                 flights: bool = True) -> np.ndarray:
     """Rows, row length, sweep lines, spacing and flight at each angle: ``(len(angles), 5)``.
 
-    Segments are counted as :func:`cppmodel.area.lines.sweep_lines` cuts them
-    (:func:`_inside_spans`). The flight (:func:`flight_m`) is filled in where every line
-    is one row (the rows then form one chain in line order), NaN elsewhere.
+    Segments are counted as :func:`cppmodel.area.lines.sweep_lines` cuts them (a
+    scanline over every ring's edges, every angle's lines at once: :func:`_score_lines`).
+    With ``flights``,
+    the flight (:func:`flight_m`) is filled in where every line is one row (the rows
+    then form one chain in line order); it is NaN elsewhere, and everywhere without. Angles
+    whose lines pass within a hair of a vertex, where the crossings are ambiguous, are
+    clipped by GEOS (:func:`_score_one`). The cell decomposition scores hundreds of
+    candidate unions this way, which is why it is vectorised.
     """
+    rings = [np.asarray(r.coords) for r in (poly.exterior, *poly.interiors)]
     hull = np.asarray(poly.convex_hull.exterior.coords)[:-1]
     pts = np.asarray(poly.exterior.coords)
-    rings = [np.asarray(r.coords) for r in (poly.exterior, *poly.interiors)]
+    un = [direction(a) for a in angles]
+    U = np.array([u for u, _ in un]).reshape(-1, 2)
+    N = np.array([n for _, n in un]).reshape(-1, 2)
+    eq2 = [row_count_and_spacing(float(h), footprint_m, overlap) for h in np.ptp(hull @ N.T, axis=0)]
+    n_lines, d = np.array([n for n, _ in eq2], dtype=int), np.array([d for _, d in eq2])
+    base = (pts @ N.T).min(axis=0) + d / 2
     out = np.full((len(angles), 5), np.nan)
-    for i, a in enumerate(angles):
-        u, n = direction(a)
-        n_lines, d = row_count_and_spacing(width_at(hull, a), footprint_m, overlap)
-        o = float((pts @ n).min()) + d / 2 + np.arange(n_lines) * d
-        line_of, ta, tb = _inside_spans(poly, rings, u, n, o)
-        keep = tb - ta > MIN_SEGMENT_M
-        line_of, ta, tb = line_of[keep], ta[keep], tb[keep]
-        per_line = np.bincount(line_of, minlength=n_lines)
-        out[i, :4] = len(line_of), float((tb - ta).sum()), n_lines, d
-        if len(line_of) and np.all(per_line == 1):  # flight_m of the one chain, without Row objects
-            p, q = o[:, None] * n + ta[:, None] * u, o[:, None] * n + tb[:, None] * u
-            out[i, 4] = out[i, 1] + chain_m(p.tolist(), q.tolist())
+    out[:, 2], out[:, 3] = n_lines, d
+    p = np.concatenate([r[:-1] for r in rings])
+    q = np.concatenate([r[1:] for r in rings])
+    _score_lines(out, p, q, U, N, base, max(1.0, float(np.abs(p).max())), flights)
+    for i in np.flatnonzero(np.isnan(out[:, 0])):  # a line through a vertex: GEOS
+        out[i] = _score_one(poly, U[i], N[i], base[i] + np.arange(n_lines[i]) * d[i], d[i], flights)
     return out
 
 
-def _inside_spans(poly: Polygon, rings: list[np.ndarray], u: np.ndarray, n: np.ndarray,
-                  o: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Where the lines ``p.n = o_j`` run inside ``poly``: (line index, start, end along u), by line then start.
+def _score_lines(out: np.ndarray, p: np.ndarray, q: np.ndarray, U: np.ndarray, N: np.ndarray,
+                 base: np.ndarray, scale: float, flights: bool) -> None:
+    """:func:`score_angles`' rows from the crossings of every angle's lines with the edges ``p -> q``.
 
-    A scanline over every ring's edges (the even-odd rule, so holes cut the lines), in
-    numpy: the same spans as clipping with GEOS, many times faster, which the
-    cell decomposition's hundreds of candidate unions need. Where a line passes within
-    a hair of a vertex the crossings there are ambiguous, and GEOS clips that angle.
+    Line k of angle a lies at ``o = base_a + k d_a``; an edge crosses the lines strictly
+    between its ends' offsets, a run of k found by division and checked exactly, so the
+    work is the crossings, not edges x lines. Spans pair each line's crossings in order
+    along u (the even-odd rule); an angle with a line within a hair of a vertex is left
+    NaN for GEOS.
     """
-    p = np.concatenate([r[:-1] for r in rings])
-    q = np.concatenate([r[1:] for r in rings])
-    y0, y1, x0, x1 = p @ n, q @ n, p @ u, q @ u
-    scale = max(1.0, float(np.abs(p).max()))
-    if len(o) and float(np.abs(y0[:, None] - o[None, :]).min()) <= 1e-9 * scale:
-        return _geos_spans(poly, u, n, o)
+    n_lines, d = out[:, 2].astype(int), out[:, 3]
+    first_line = np.concatenate([[0], np.cumsum(n_lines)])
+    y0, y1, x0, x1 = p @ N.T, q @ N.T, p @ U.T, q @ U.T        # (edges, angles)
+    near_k = np.clip(np.rint((y0 - base) / d), 0, n_lines - 1)  # a vertex on a line?
+    bad = np.zeros(len(d), bool)
+    for dk in (-1.0, 0.0, 1.0):
+        k = np.clip(near_k + dk, 0, n_lines - 1)
+        bad |= (np.abs(y0 - (base + k * d)) <= 1e-9 * scale).any(axis=0)
     lo, hi = np.minimum(y0, y1), np.maximum(y0, y1)
-    cross = (lo[:, None] < o[None, :]) & (o[None, :] < hi[:, None])
-    slope = np.where(y1 != y0, (x1 - x0) / np.where(y1 != y0, y1 - y0, 1.0), 0.0)
-    t = np.where(cross, x0[:, None] + (o[None, :] - y0[:, None]) * slope[:, None], np.inf)
-    t.sort(axis=0)
-    pairs = cross.sum(axis=0) // 2
-    k = int(pairs.max(initial=0))
-    valid = (np.arange(k)[:, None] < pairs[None, :]).T  # (lines, k): line-major, then by start
-    ta, tb = t[0:2 * k:2].T[valid], t[1:2 * k:2].T[valid]
-    return np.nonzero(valid)[0], ta, tb
+    k_lo = np.clip(np.floor((lo - base) / d), 0, None)
+    k_hi = np.minimum(np.ceil((hi - base) / d), n_lines - 1)
+    count = np.maximum(0, k_hi - k_lo + 1).astype(np.int64).ravel()
+    pair = np.repeat(np.arange(count.size), count)               # (edge, angle) of each candidate
+    k = k_lo.ravel()[pair] + (np.arange(pair.size) - np.repeat(np.cumsum(count) - count, count))
+    e, a = np.divmod(pair, len(d))
+    o = base[a] + k * d[a]
+    hit = (lo[e, a] < o) & (o < hi[e, a])
+    e, a, k, o = e[hit], a[hit], k[hit].astype(np.int64), o[hit]
+    dy = y1[e, a] - y0[e, a]
+    t = x0[e, a] + (o - y0[e, a]) * ((x1[e, a] - x0[e, a]) / dy)
+    line = first_line[a] + k
+    order = np.lexsort((t, line))
+    line, t = line[order], t[order]
+    n_total = int(first_line[-1])
+    per = np.bincount(line, minlength=n_total)
+    rank = np.arange(len(line)) - np.repeat(np.cumsum(per) - per, per)
+    start = (rank % 2 == 0) & (rank < np.repeat(per // 2 * 2, per))
+    ta, tb, seg_line = t[start], t[np.flatnonzero(start) + 1], line[start]
+    keep = tb - ta > MIN_SEGMENT_M
+    ta, tb, seg_line = ta[keep], tb[keep], seg_line[keep]
+    angle_of_line = np.repeat(np.arange(len(d)), n_lines)
+    per_line = np.bincount(seg_line, minlength=n_total)
+    n_seg = np.bincount(angle_of_line, weights=per_line, minlength=len(d))
+    length = np.bincount(angle_of_line[seg_line], weights=tb - ta, minlength=len(d))
+    single = np.bincount(angle_of_line, weights=per_line != 1, minlength=len(d)) == 0
+    ok = ~bad
+    out[ok, 0], out[ok, 1] = n_seg[ok], length[ok]
+    chain = np.flatnonzero(ok & single & (n_seg > 0))
+    if flights and len(chain):  # one segment per line: the serpentine in line order (chain_m, vectorised)
+        o_line = base[angle_of_line] + (np.arange(n_total) - first_line[angle_of_line]) * d[angle_of_line]
+        sa, sb = np.zeros(n_total), np.zeros(n_total)
+        sa[seg_line], sb[seg_line] = ta, tb
+        sl = [slice(first_line[c], first_line[c + 1]) for c in chain]
+        out[chain, 4] = length[chain] + _chains([(o_line[s], sa[s], sb[s]) for s in sl], U[chain], N[chain])
+
+
+def _chains(lines: list[tuple[np.ndarray, np.ndarray, np.ndarray]], U: np.ndarray, N: np.ndarray) -> np.ndarray:
+    """:func:`cppmodel.area.order.chain_m` of many chains at once; chain c's rows run ``(o n + a u) -> (o n + b u)``."""
+    m = max(len(o) for o, _, _ in lines)
+    C = len(lines)
+    P, Q = np.zeros((C, m, 2)), np.zeros((C, m, 2))
+    length = np.array([len(o) for o, _, _ in lines])
+    for c, (o, a, b) in enumerate(lines):
+        P[c, :len(o)] = o[:, None] * N[c] + a[:, None] * U[c]
+        Q[c, :len(o)] = o[:, None] * N[c] + b[:, None] * U[c]
+    P, Q, length = np.concatenate([P, P]), np.concatenate([Q, Q]), np.concatenate([length, length])
+    pos = np.concatenate([Q[:C, 0], P[:C, 0]])  # both ways round the first row at once
+    total = np.zeros(2 * C)
+    for j in range(1, m):
+        on = j < length
+        ds = np.hypot(*(pos - P[:, j]).T)
+        de = np.hypot(*(pos - Q[:, j]).T)
+        total += np.where(on, np.minimum(ds, de), 0.0)
+        pos = np.where((on & (ds <= de + TIE_M))[:, None], Q[:, j], np.where(on[:, None], P[:, j], pos))
+    return np.minimum(total[:C], total[C:])
+
+
+def _score_one(poly: Polygon, u: np.ndarray, n: np.ndarray, o: np.ndarray, d: float,
+               flights: bool = True) -> np.ndarray:
+    """One angle's :func:`score_angles` row from its lines ``p.n = o``, clipped by GEOS."""
+    row = np.full(5, np.nan)
+    line_of, ta, tb = _geos_spans(poly, u, n, o)
+    keep = tb - ta > MIN_SEGMENT_M
+    line_of, ta, tb = line_of[keep], ta[keep], tb[keep]
+    per_line = np.bincount(line_of, minlength=len(o))
+    row[:4] = len(line_of), float((tb - ta).sum()), len(o), d
+    if flights and len(line_of) and np.all(per_line == 1):
+        p, q = o[:, None] * n + ta[:, None] * u, o[:, None] * n + tb[:, None] * u
+        row[4] = row[1] + chain_m(p.tolist(), q.tolist())
+    return row
 
 
 def _geos_spans(poly: Polygon, u: np.ndarray, n: np.ndarray, o: np.ndarray):
-    """:func:`_inside_spans` by GEOS (lines through a vertex): each part's extent along u."""
+    """Where the lines ``p.n = o_j`` run inside ``poly``, by GEOS: (line index, start, end along u), by line then start."""
     along = np.asarray(poly.exterior.coords) @ u
     t0, t1 = float(along.min()) - 1.0, float(along.max()) + 1.0
     lines = shapely.linestrings(np.stack([o[:, None] * n + t0 * u, o[:, None] * n + t1 * u], axis=1))
@@ -123,7 +194,7 @@ def _geos_spans(poly: Polygon, u: np.ndarray, n: np.ndarray, o: np.ndarray):
 def best_rows(poly: Polygon, footprint_m: float, overlap: float) -> Lines:
     """The lines with the fewest rows, ties by the shortest total row length (Fields2Cover's rule)."""
     angles = candidate_angles(poly)
-    s = score_angles(poly, angles, footprint_m, overlap)
+    s = score_angles(poly, angles, footprint_m, overlap, flights=False)
     i = min(range(len(angles)), key=lambda i: (s[i, 0], round(s[i, 1], 6), angles[i]))
     return sweep_lines(poly, angles[i], footprint_m, overlap)
 
@@ -146,17 +217,18 @@ def best_length(poly: Polygon, footprint_m: float, overlap: float, max_rows: flo
 
     Where every line is one row the flight is known from :func:`score_angles`; elsewhere
     a line change costs at least the spacing, so ``row length + (N_l - 1) d_l`` bounds
-    the flight from below. Angles are tried in order of that bound, at most
-    :data:`MAX_EXACT` of them with split lines (where the bound is weak). Only angles with
-    at most ``max_rows`` rows and ``max_length_m`` of rows compete (None if none does).
+    the flight from below. Angles are tried in order of that bound (ties to 1 um by
+    angle), at most :data:`MAX_EXACT` of them with split lines (where the bound is weak).
+    Only angles with at most ``max_rows`` rows and ``max_length_m`` of rows compete (None
+    if none does).
     """
     angles = candidate_angles(poly)
     s = score_angles(poly, angles, footprint_m, overlap)
     ok = [i for i in range(len(angles)) if s[i, 0] <= max_rows and s[i, 1] <= max_length_m]
     bound = {i: s[i, 4] if not np.isnan(s[i, 4]) else s[i, 1] + (s[i, 2] - 1) * s[i, 3] for i in ok}
     best, best_i, exact = math.inf, None, 0
-    for i in sorted(bound, key=lambda i: (bound[i], angles[i])):
-        if bound[i] >= best - 1e-9:
+    for i in sorted(bound, key=lambda i: (round(bound[i], 6), angles[i])):
+        if round(bound[i], 6) >= round(best, 6):
             break
         if np.isnan(s[i, 4]):
             if exact >= MAX_EXACT:
@@ -165,7 +237,7 @@ def best_length(poly: Polygon, footprint_m: float, overlap: float, max_rows: flo
             f = flight_m(ordered(poly, sweep_lines(poly, angles[i], footprint_m, overlap)))
         else:
             f = s[i, 4]
-        if f < best - 1e-9:
+        if round(f, 6) < round(best, 6):
             best, best_i = f, i
     return None if best_i is None else sweep_lines(poly, angles[best_i], footprint_m, overlap)
 

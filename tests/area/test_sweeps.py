@@ -237,32 +237,38 @@ def _star(rng: random.Random, hole: bool) -> Polygon:
     return poly
 
 
-@pytest.mark.parametrize("seed", range(8))
-def test_scanline_spans_equal_geos_clipping(seed):
-    """The scanline that scores every candidate angle finds the spans GEOS's clipping finds, holes
-    included, on random concave areas; and an L whose notch corner lies on a line goes to GEOS."""
+@pytest.mark.parametrize("seed", range(6))
+def test_vectorised_angle_scores_equal_clipping_each_angle(seed, monkeypatch):
+    """score_angles scores every angle's lines at once; each angle's rows, row length and (where
+    every line is one row) serpentine flight equal GEOS's clipping of that angle alone
+    (sweep_lines + flight_m), on random concave areas with holes, a rectangle and an L whose
+    notch corners lie on lines 150 m apart (those angles go to GEOS: checked)."""
     import numpy as np
 
-    from cppmodel.area.frame import direction
-    from cppmodel.area.sweeps import _geos_spans, _inside_spans
+    from cppmodel.area import sweeps
+    from cppmodel.area.lines import line_rows
 
+    to_geos = []
+    one = sweeps._score_one
+    monkeypatch.setattr(sweeps, "_score_one", lambda *a, **k: to_geos.append(a[0]) or one(*a, **k))
     rng = random.Random(seed)
-    checked = 0
-    for _ in range(20):
-        poly = _star(rng, hole=rng.random() < 0.5)
-        if not poly.is_valid:
-            continue
-        rings = [np.asarray(r.coords) for r in (poly.exterior, *poly.interiors)]
-        u, n = direction(rng.uniform(0, 180))
-        y = np.asarray(poly.exterior.coords) @ n
-        o = np.linspace(y.min() + 1.0, y.max() - 1.0, rng.randint(5, 60))
-        fast, geos = _inside_spans(poly, rings, u, n, o), _geos_spans(poly, u, n, o)
-        assert np.array_equal(fast[0], geos[0])
-        assert np.allclose(fast[1], geos[1], rtol=0, atol=1e-6) and np.allclose(fast[2], geos[2], rtol=0, atol=1e-6)
-        checked += 1
-    assert checked >= 10
     ell = Polygon([(0, 0), (1000, 0), (1000, 375), (600, 375), (600, 675), (1000, 675), (1000, 1050), (0, 1050)])
-    o = np.array([75.0, 375.0, 675.0])  # two lines along the notch's edges
-    rings = [np.asarray(ell.exterior.coords)]
-    got, want = _inside_spans(ell, rings, *direction(0.0), o), _geos_spans(ell, *direction(0.0), o)
-    assert all(np.array_equal(a, b) for a, b in zip(got, want))
+    cases = [(_star(rng, hole=rng.random() < 0.5), rng.choice([(120.0, 0.2), (187.5, 0.2), (300.0, 0.0)]))
+             for _ in range(6)]
+    cases += [(Polygon([(0, 0), (1000, 0), (1000, 600), (0, 600)]), (120.0, 0.2)), (ell, (187.5, 0.2))]
+    checked = 0
+    for poly, (fp, ov) in ((p, c) for p, c in cases if p.is_valid):
+        angles = sweeps.candidate_angles(poly)
+        pick = sorted(set(rng.sample(range(len(angles)), 12)) | {0, angles.index(90.0)})
+        got = sweeps.score_angles(poly, angles, fp, ov)
+        for i in pick:
+            lines = sweep_lines(poly, angles[i], fp, ov)
+            rows = line_rows(poly, lines, False)
+            assert got[i, 0] == len(rows) and got[i, 2] == lines.n_lines
+            assert got[i, 1] == pytest.approx(sum(r.length for r in rows), rel=1e-9, abs=1e-6)
+            if all(len(lines.ends[j]) == 1 for j in range(lines.n_lines)) and rows:
+                assert got[i, 4] == pytest.approx(flight_m(rows), rel=1e-9, abs=1e-6)
+            else:
+                assert np.isnan(got[i, 4])
+            checked += 1
+    assert checked >= 60 and ell in to_geos
