@@ -374,6 +374,10 @@ def test_plot_geojson_draws_the_file(tmp_path, monkeypatch):
     assert ax.get_title() == "Cay" and "longitude" in ax.get_xlabel()
     route_colours = {line.get_color() for line in ax.lines if line.get_label().startswith("UAV")}
     assert len(route_colours) == 2
+    assert {line.get_color() for line in dotted} == route_colours  # each UAV's legs in its colour
+    handles, labels = ax.get_legend_handles_labels()
+    legs = [h for h, lab in zip(handles, labels) if lab.startswith("to/from launch")]
+    assert len(legs) == 1 and legs[0].get_color() not in route_colours  # one entry, in neither UAV's colour
 
 
 def test_plot_geojson_rejects_other_files(tmp_path):

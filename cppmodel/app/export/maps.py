@@ -160,6 +160,7 @@ def plot_geojson(geojson_path, png_path, title: str | None = None) -> Path:
         return label if first else f"_{label}"
 
     lats: list[float] = []
+    legs = False
     for feature in data.get("features") or []:
         props, geom = as_dict(feature.get("properties")), as_dict(feature.get("geometry"))
         kind, coords = props.get("kind"), geom.get("coordinates") or []
@@ -174,14 +175,17 @@ def plot_geojson(geojson_path, png_path, title: str | None = None) -> Path:
             xs, ys = zip(*coords)
             ax.plot(xs[1:-1], ys[1:-1], color=c, lw=2, label=f"UAV {props.get('uav')}")
             for leg in (slice(0, 2), slice(-2, None)):
-                ax.plot(xs[leg], ys[leg], color=c, ls=":", lw=1.5, label=once("to/from launch"))
+                ax.plot(xs[leg], ys[leg], color=c, ls=":", lw=1.5)
             lats += ys
+            legs = True
         elif kind == "launch":
             ax.plot(*coords, marker="^", color="black", ms=10, ls="none", label=once("launch"))
             lats.append(coords[1])
         elif kind == "target":
             ax.plot(*coords, marker="*", color="red", ms=12, ls="none", label=once("target"))
             ax.annotate(str(props.get("name", "")), coords, textcoords="offset points", xytext=(5, 5))
+    if legs:  # one neutral legend entry: each UAV's legs wear its own colour
+        ax.plot([], [], color="0.35", ls=":", lw=1.5, label="to/from launch (dotted)")
     if lats:
         ax.set_aspect(1 / max(math.cos(math.radians(sum(lats) / len(lats))), 1e-6))
     ax.legend(loc="upper left", bbox_to_anchor=(1.02, 1), fontsize="small")
