@@ -105,9 +105,10 @@ def make_cell(poly: Polygon, footprint_m: float, overlap: float) -> Cell:
 
 def _gap(a: Cell, b: Cell) -> float:
     """The shortest jump between a row end of ``a`` and one of ``b``."""
-    pa = [p for r in a.rows for p in (r.start, r.end)]
-    pb = [p for r in b.rows for p in (r.start, r.end)]
-    return min(math.dist(p, q) for p in pa for q in pb)
+    pa = np.asarray([p for r in a.rows for p in (r.start, r.end)])
+    pb = np.asarray([p for r in b.rows for p in (r.start, r.end)])
+    i, j = np.unravel_index(np.argmin(((pa[:, None, :] - pb[None, :, :]) ** 2).sum(axis=2)), (len(pa), len(pb)))
+    return math.dist(pa[i], pb[j])
 
 
 def merge_cells(cells: list[Polygon], adj: set[tuple[int, int]], footprint_m: float,

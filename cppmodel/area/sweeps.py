@@ -84,17 +84,17 @@ def score_angles(poly: Polygon, angles: list[float], footprint_m: float, overlap
     return out
 
 
-def _score_lines(out: np.ndarray, p: np.ndarray, q: np.ndarray, U: np.ndarray, N: np.ndarray,
-                 base: np.ndarray, scale: float, flights: bool) -> None:
-    """:func:`score_angles`' rows from the crossings of every angle's lines with the edges ``p -> q``.
+def _segments(p: np.ndarray, q: np.ndarray, U: np.ndarray, N: np.ndarray, base: np.ndarray, n_lines: np.ndarray,
+              d: np.ndarray, scale: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Every angle's segments inside the rings of edges ``p -> q``: (line, ta, tb) by line then ta, and bad angles.
 
-    Line k of angle a lies at ``o = base_a + k d_a``; an edge crosses the lines strictly
-    between its ends' offsets, a run of k found by division and checked exactly, so the
-    work is the crossings, not edges x lines. Spans pair each line's crossings in order
-    along u (the even-odd rule); an angle with a line within a hair of a vertex is left
-    NaN for GEOS.
+    Line k of angle a lies at ``o = base_a + k d_a``, numbered across the angles in
+    order; an edge crosses the lines strictly between its ends' offsets, a run of k found
+    by division and checked exactly, so the work is the crossings, not edges x lines.
+    Spans pair each line's crossings in order along u (the even-odd rule, so holes cut
+    the lines); segments of at most :data:`MIN_SEGMENT_M` are dropped. An angle with a
+    line within a hair of a vertex, where the crossings are ambiguous, is ``bad``.
     """
-    n_lines, d = out[:, 2].astype(int), out[:, 3]
     first_line = np.concatenate([[0], np.cumsum(n_lines)])
     y0, y1, x0, x1 = p @ N.T, q @ N.T, p @ U.T, q @ U.T        # (edges, angles)
     near_k = np.clip(np.rint((y0 - base) / d), 0, n_lines - 1)  # a vertex on a line?
@@ -117,13 +117,21 @@ def _score_lines(out: np.ndarray, p: np.ndarray, q: np.ndarray, U: np.ndarray, N
     line = first_line[a] + k
     order = np.lexsort((t, line))
     line, t = line[order], t[order]
-    n_total = int(first_line[-1])
-    per = np.bincount(line, minlength=n_total)
+    per = np.bincount(line, minlength=int(first_line[-1]))
     rank = np.arange(len(line)) - np.repeat(np.cumsum(per) - per, per)
     start = (rank % 2 == 0) & (rank < np.repeat(per // 2 * 2, per))
     ta, tb, seg_line = t[start], t[np.flatnonzero(start) + 1], line[start]
     keep = tb - ta > MIN_SEGMENT_M
-    ta, tb, seg_line = ta[keep], tb[keep], seg_line[keep]
+    return seg_line[keep], ta[keep], tb[keep], bad
+
+
+def _score_lines(out: np.ndarray, p: np.ndarray, q: np.ndarray, U: np.ndarray, N: np.ndarray,
+                 base: np.ndarray, scale: float, flights: bool) -> None:
+    """:func:`score_angles`' rows from :func:`_segments`; angles with a vertex on a line stay NaN (for GEOS)."""
+    n_lines, d = out[:, 2].astype(int), out[:, 3]
+    seg_line, ta, tb, bad = _segments(p, q, U, N, base, n_lines, d, scale)
+    first_line = np.concatenate([[0], np.cumsum(n_lines)])
+    n_total = int(first_line[-1])
     angle_of_line = np.repeat(np.arange(len(d)), n_lines)
     per_line = np.bincount(seg_line, minlength=n_total)
     n_seg = np.bincount(angle_of_line, weights=per_line, minlength=len(d))
@@ -138,6 +146,31 @@ def _score_lines(out: np.ndarray, p: np.ndarray, q: np.ndarray, U: np.ndarray, N
         sa[seg_line], sb[seg_line] = ta, tb
         sl = [slice(first_line[c], first_line[c + 1]) for c in chain]
         out[chain, 4] = length[chain] + _chains([(o_line[s], sa[s], sb[s]) for s in sl], U[chain], N[chain])
+
+
+def scan_lines(poly: Polygon, angle_deg: float, footprint_m: float, overlap: float) -> Lines:
+    """:func:`~cppmodel.area.lines.sweep_lines` by the scanline of :func:`_segments` (GEOS where a line meets a vertex).
+
+    The same lines, segments and spans; the ends are ``o n + t u`` rather than GEOS's
+    intersection points (they agree to rounding). For scoring angles: the rows a sweep
+    keeps come from ``sweep_lines``.
+    """
+    u, n = direction(angle_deg)
+    pts = np.asarray(poly.exterior.coords)
+    h_m = float(np.ptp(np.asarray(poly.convex_hull.exterior.coords)[:-1] @ n))
+    n_lines, d = row_count_and_spacing(h_m, footprint_m, overlap)
+    offsets = [float((pts @ n).min()) + d / 2 + i * d for i in range(n_lines)]
+    rings = [np.asarray(r.coords) for r in (poly.exterior, *poly.interiors)]
+    p, q = np.concatenate([r[:-1] for r in rings]), np.concatenate([r[1:] for r in rings])
+    seg_line, ta, tb, bad = _segments(p, q, u[None, :], n[None, :], np.array([offsets[0]]), np.array([n_lines]),
+                                      np.array([d]), max(1.0, float(np.abs(p).max())))
+    if bad[0]:
+        return sweep_lines(poly, angle_deg, footprint_m, overlap)
+    cut = np.searchsorted(seg_line, np.arange(n_lines + 1))
+    spans = tuple(tuple(zip(ta[i:j].tolist(), tb[i:j].tolist())) for i, j in zip(cut, cut[1:]))
+    ends = tuple(tuple((tuple((o * n + a * u).tolist()), tuple((o * n + b * u).tolist())) for a, b in line)
+                 for o, line in zip(offsets, spans))
+    return Lines(float(angle_deg), h_m, d, tuple(offsets), spans, ends)
 
 
 def _chains(lines: list[tuple[np.ndarray, np.ndarray, np.ndarray]], U: np.ndarray, N: np.ndarray) -> np.ndarray:
@@ -234,7 +267,7 @@ def best_length(poly: Polygon, footprint_m: float, overlap: float, max_rows: flo
             if exact >= MAX_EXACT:
                 continue
             exact += 1
-            f = flight_m(ordered(poly, sweep_lines(poly, angles[i], footprint_m, overlap)))
+            f = flight_m(ordered(poly, scan_lines(poly, angles[i], footprint_m, overlap)))
         else:
             f = s[i, 4]
         if round(f, 6) < round(best, 6):

@@ -272,3 +272,28 @@ def test_vectorised_angle_scores_equal_clipping_each_angle(seed, monkeypatch):
                 assert np.isnan(got[i, 4])
             checked += 1
     assert checked >= 60 and ell in to_geos
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_scanline_lines_equal_geos_lines(seed):
+    """scan_lines (which best_length scores split-line angles with) gives sweep_lines' lines:
+    the same offsets, segments and spans, ends to rounding, holes included; an angle whose lines
+    meet a vertex (the L's notch at 0 degrees) is GEOS's own."""
+    from cppmodel.area.sweeps import candidate_angles, scan_lines
+
+    rng = random.Random(seed)
+    ell = Polygon([(0, 0), (1000, 0), (1000, 375), (600, 375), (600, 675), (1000, 675), (1000, 1050), (0, 1050)])
+    assert scan_lines(ell, 0.0, 187.5, 0.2) == sweep_lines(ell, 0.0, 187.5, 0.2)
+    checked = 0
+    for _ in range(8):
+        poly = _star(rng, hole=rng.random() < 0.5)
+        if not poly.is_valid:
+            continue
+        for a in rng.sample(candidate_angles(poly), 6):
+            got, want = scan_lines(poly, a, 120.0, 0.2), sweep_lines(poly, a, 120.0, 0.2)
+            assert (got.offsets, got.h_m, got.spacing_m) == (want.offsets, want.h_m, want.spacing_m)
+            assert [len(s) for s in got.spans] == [len(s) for s in want.spans]
+            flat = [c for line in got.ends for seg in line for p in seg for c in p]
+            assert flat == pytest.approx([c for line in want.ends for seg in line for p in seg for c in p], abs=1e-6)
+            checked += 1
+    assert checked >= 30
