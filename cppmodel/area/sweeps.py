@@ -174,7 +174,13 @@ def scan_lines(poly: Polygon, angle_deg: float, footprint_m: float, overlap: flo
 
 
 def _chains(lines: list[tuple[np.ndarray, np.ndarray, np.ndarray]], U: np.ndarray, N: np.ndarray) -> np.ndarray:
-    """:func:`cppmodel.area.order.chain_m` of many chains at once; chain c's rows run ``(o n + a u) -> (o n + b u)``."""
+    """:func:`cppmodel.area.order.chain_m` of many chains at once; chain c's rows run ``(o n + a u) -> (o n + b u)``.
+
+    The serpentine enters each row at its nearer end, so the end it leaves row j - 1 by
+    (state 0: the start, 1: the end) fixes the jump into row j and the end it leaves row
+    j by: a map of two states with a cost, worked out for every row at once. The maps of
+    consecutive rows are composed pairwise, log2(rows) times, instead of row by row.
+    """
     m = max(len(o) for o, _, _ in lines)
     C = len(lines)
     P, Q = np.zeros((C, m, 2)), np.zeros((C, m, 2))
@@ -182,16 +188,23 @@ def _chains(lines: list[tuple[np.ndarray, np.ndarray, np.ndarray]], U: np.ndarra
     for c, (o, a, b) in enumerate(lines):
         P[c, :len(o)] = o[:, None] * N[c] + a[:, None] * U[c]
         Q[c, :len(o)] = o[:, None] * N[c] + b[:, None] * U[c]
-    P, Q, length = np.concatenate([P, P]), np.concatenate([Q, Q]), np.concatenate([length, length])
-    pos = np.concatenate([Q[:C, 0], P[:C, 0]])  # both ways round the first row at once
-    total = np.zeros(2 * C)
-    for j in range(1, m):
-        on = j < length
-        ds = np.hypot(*(pos - P[:, j]).T)
-        de = np.hypot(*(pos - Q[:, j]).T)
-        total += np.where(on, np.minimum(ds, de), 0.0)
-        pos = np.where((on & (ds <= de + TIE_M))[:, None], Q[:, j], np.where(on[:, None], P[:, j], pos))
-    return np.minimum(total[:C], total[C:])
+    on = np.arange(1, m)[:, None] < length[None, :]                     # (m - 1, C): row j is there
+    cost, nxt = np.zeros((m - 1, 2, C)), np.zeros((m - 1, 2, C), dtype=np.intp)
+    for state, X in ((0, P[:, :-1]), (1, Q[:, :-1])):
+        ds = np.hypot(*np.moveaxis(X - P[:, 1:], 2, 0)).T                # into row j at its start
+        de = np.hypot(*np.moveaxis(X - Q[:, 1:], 2, 0)).T
+        cost[:, state] = np.where(on, np.minimum(ds, de), 0.0)
+        nxt[:, state] = np.where(on, ds <= de + TIE_M, state)
+    while len(cost) > 1:  # compose rows (2i, 2i + 1): cost of the first, then of the second from where it left
+        if len(cost) % 2:
+            cost = np.concatenate([cost, np.zeros((1, 2, C))])
+            nxt = np.concatenate([nxt, np.broadcast_to(np.arange(2)[None, :, None], (1, 2, C))])
+        mid = nxt[0::2]
+        cost = cost[0::2] + np.take_along_axis(cost[1::2], mid, axis=1)
+        nxt = np.take_along_axis(nxt[1::2], mid, axis=1)
+    if not len(cost):
+        return np.zeros(C)
+    return np.minimum(cost[0, 1], cost[0, 0])  # leave row 0 by its end, or by its start
 
 
 def _score_one(poly: Polygon, u: np.ndarray, n: np.ndarray, o: np.ndarray, d: float,
