@@ -64,6 +64,18 @@ def _pieces(geom) -> list[LineString]:
     return [p for g in getattr(geom, "geoms", []) for p in _pieces(g)]
 
 
+def line_offsets(poly: Polygon, angle_deg: float, footprint_m: float, overlap: float, h_m: float | None = None
+                 ) -> tuple[np.ndarray, np.ndarray, float, float, list[float]]:
+    """Eq 2 at ``angle_deg``: ``u``, ``n``, the width ``h_m`` (default: on the convex hull), ``d_l``
+    and the lines' offsets ``p_min + d_l/2 + j d_l``."""
+    u, n = direction(angle_deg)
+    if h_m is None:
+        h_m = width_at(np.asarray(poly.convex_hull.exterior.coords)[:-1], angle_deg)
+    n_lines, d = row_count_and_spacing(h_m, footprint_m, overlap)
+    pmin = float((np.asarray(poly.exterior.coords) @ n).min())
+    return u, n, h_m, d, [pmin + d / 2 + i * d for i in range(n_lines)]
+
+
 def sweep_lines(poly: Polygon, angle_deg: float, footprint_m: float, overlap: float,
                 h_m: float | None = None) -> Lines:
     """Eq 2 at ``angle_deg``: ``N_l`` lines at ``d_l/2 + i d_l`` across ``poly``, clipped to it.
@@ -79,15 +91,9 @@ def sweep_lines(poly: Polygon, angle_deg: float, footprint_m: float, overlap: fl
     h_m : float, optional
         The width across the lines (default: measured on the convex hull).
     """
-    u, n = direction(angle_deg)
-    pts = np.asarray(poly.exterior.coords)
-    if h_m is None:
-        h_m = width_at(np.asarray(poly.convex_hull.exterior.coords)[:-1], angle_deg)
-    n_lines, d = row_count_and_spacing(h_m, footprint_m, overlap)
-    pmin = float((pts @ n).min())
-    along = pts @ u
+    u, n, h_m, d, offsets = line_offsets(poly, angle_deg, footprint_m, overlap, h_m)
+    along = np.asarray(poly.exterior.coords) @ u
     t0, t1 = float(along.min()) - 1.0, float(along.max()) + 1.0
-    offsets = [pmin + d / 2 + i * d for i in range(n_lines)]
     lines = shapely.linestrings([[tuple(o * n + t0 * u), tuple(o * n + t1 * u)] for o in offsets])
     spans, ends = [], []
     for clipped in shapely.intersection(lines, poly):

@@ -245,8 +245,9 @@ def test_vectorised_angle_scores_equal_clipping_each_angle(seed, monkeypatch):
     notch corners lie on lines 150 m apart (those angles go to GEOS: checked)."""
     import numpy as np
 
-    from cppmodel.area import sweeps
+    from cppmodel.area import scoring as sweeps
     from cppmodel.area.lines import line_rows
+    from cppmodel.area.sweeps import candidate_angles
 
     to_geos = []
     one = sweeps._score_one
@@ -258,7 +259,7 @@ def test_vectorised_angle_scores_equal_clipping_each_angle(seed, monkeypatch):
     cases += [(Polygon([(0, 0), (1000, 0), (1000, 600), (0, 600)]), (120.0, 0.2)), (ell, (187.5, 0.2))]
     checked = 0
     for poly, (fp, ov) in ((p, c) for p, c in cases if p.is_valid):
-        angles = sweeps.candidate_angles(poly)
+        angles = candidate_angles(poly)
         pick = sorted(set(rng.sample(range(len(angles)), 12)) | {0, angles.index(90.0)})
         got = sweeps.score_angles(poly, angles, fp, ov)
         for i in pick:
@@ -279,7 +280,8 @@ def test_scanline_lines_equal_geos_lines(seed):
     """scan_lines (which best_length scores split-line angles with) gives sweep_lines' lines:
     the same offsets, segments and spans, ends to rounding, holes included; an angle whose lines
     meet a vertex (the L's notch at 0 degrees) is GEOS's own."""
-    from cppmodel.area.sweeps import candidate_angles, scan_lines
+    from cppmodel.area.scoring import scan_lines
+    from cppmodel.area.sweeps import candidate_angles
 
     rng = random.Random(seed)
     ell = Polygon([(0, 0), (1000, 0), (1000, 375), (600, 375), (600, 675), (1000, 675), (1000, 1050), (0, 1050)])
