@@ -70,7 +70,7 @@ def run(inst: Instance, method: str, cfg: Config | None = None, *, seed: int = 0
         note = None
         if progress is not None and _decomposes(inst):  # said only if it lasts
             note = threading.Timer(2.0, progress, (f"choosing the sweep ({inst.sweep}): the area is concave, so its "
-                                                   "cell decompositions are tried (a minute on a detailed "
+                                                   "cell decompositions are tried (up to half a minute on a detailed "
                                                    "coastline; --time-limit starts after it)",))
             note.daemon = True
             note.start()
