@@ -67,20 +67,7 @@ def run(inst: Instance, method: str, cfg: Config | None = None, *, seed: int = 0
     sweep_s = 0.0
     if sweep is None:
         check_size(inst, cfg.limits.max_rows)
-        note = None
-        if progress is not None and _decomposes(inst):  # said only if it lasts
-            note = threading.Timer(2.0, progress, (f"choosing the sweep ({inst.sweep}): the area is concave, so its "
-                                                   "cell decompositions are tried (up to half a minute on a detailed "
-                                                   "coastline; --time-limit starts after it)",))
-            note.daemon = True
-            note.start()
-        t0 = time.perf_counter()
-        try:
-            sweep = generate_rows(inst)
-        finally:
-            if note is not None:
-                note.cancel()
-        sweep_s = time.perf_counter() - t0
+        sweep, sweep_s = choose_rows(inst, progress, "; --time-limit starts after it")
     if m.dense:
         check_dense(len(sweep.rows), inst.fleet.uavs, method, cfg.limits.max_dense_mb)
     graph = graph_of(inst, sweep.rows)
@@ -112,6 +99,28 @@ def run(inst: Instance, method: str, cfg: Config | None = None, *, seed: int = 0
     if plan.has_routes and inst.targets:
         plan = plan.with_(targets=target_reports(inst, sweep.rows, graph, plan, rule, sweep.footprint_m))
     return Run(inst, sweep, graph, plan, rule)
+
+
+def choose_rows(inst: Instance, progress=None, aside: str = "") -> tuple[Sweep, float]:
+    """The instance's rows (:func:`generate_rows`) and the seconds it took to choose them.
+
+    Where the area is concave and the sweep tries cell decompositions, ``progress`` is
+    told so if the choice lasts over 2 s (``aside`` is added to that line).
+    """
+    note = None
+    if progress is not None and _decomposes(inst):  # said only if it lasts
+        note = threading.Timer(2.0, progress, (f"choosing the sweep ({inst.sweep}): the area is concave, so its cell "
+                                               "decompositions are tried (up to half a minute on a detailed "
+                                               f"coastline{aside})",))
+        note.daemon = True
+        note.start()
+    t0 = time.perf_counter()
+    try:
+        sweep = generate_rows(inst)
+    finally:
+        if note is not None:
+            note.cancel()
+    return sweep, time.perf_counter() - t0
 
 
 def _decomposes(inst: Instance) -> bool:

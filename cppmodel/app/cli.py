@@ -50,6 +50,7 @@ def _rows(sub) -> None:
     r = sub.add_parser("rows", help="rows and turning points of an instance (section 2.1)")
     r.add_argument("instance")
     r.add_argument("--json", action="store_true", help="one JSON object on stdout")
+    r.add_argument("--quiet", action="store_true", help="no progress line on stderr")
     r.set_defaults(func=commands.cmd_rows)
 
 

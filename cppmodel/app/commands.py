@@ -36,15 +36,20 @@ def _print_json(obj) -> None:
     sys.stdout.write(json.dumps(obj, indent=2) + "\n")
 
 
-def cmd_rows(args) -> int:
-    from cppmodel.area.geometry import area_polygon, covered_fraction, generate_rows
+def _progress(line: str) -> None:
+    """A progress line on stderr (stdout stays the command's output)."""
+    print(f"cppmodel: {line}", file=sys.stderr, flush=True)
 
+
+def cmd_rows(args) -> int:
+    from cppmodel.area.geometry import area_polygon, covered_fraction
     from cppmodel.area.limits import check_size
     from cppmodel.config import Limits
+    from cppmodel.pipeline import choose_rows
 
     inst = _load(args)
     check_size(inst, Limits().max_rows)
-    s = generate_rows(inst)
+    s, _ = choose_rows(inst, None if args.quiet else _progress)
     rows = [{"start": a, "end": b, **({"label": r.label} if r.label else {})}
             for r, (a, b) in ((r, inst.to_output([r.start, r.end])) for r in s.rows)]
     if args.json:
@@ -96,7 +101,7 @@ def cmd_solve(args) -> int:
     if args.export:
         _export_preflight(args, inst, origin)
     _names_fit(args, inst)
-    progress = None if args.quiet else (lambda line: print(f"cppmodel: {line}", file=sys.stderr, flush=True))
+    progress = None if args.quiet else _progress
     result = run(inst, args.method, cfg, seed=args.seed, model=args.model, time_limit_s=args.time_limit,
                  iterations=args.iterations, progress=progress)
     d = plan_dict(result)

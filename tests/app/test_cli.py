@@ -121,6 +121,8 @@ def test_rows_text():
     assert proc.returncode == 0
     assert "sweep angle 7.0000 deg" in proc.stdout and "N_l 8" in proc.stdout
     assert len([ln for ln in proc.stdout.splitlines() if ln.strip()[:1].isdigit()]) == 8
+    quiet = cli("rows", INSTANCES / "jinghong.toml", "--quiet")
+    assert quiet.returncode == 0 and quiet.stdout == proc.stdout and quiet.stderr == ""
 
 
 # ---------------------------------------------------------------- cppmodel solve

@@ -299,3 +299,29 @@ def test_scanline_lines_equal_geos_lines(seed):
             assert flat == pytest.approx([c for line in want.ends for seg in line for p in seg for c in p], abs=1e-6)
             checked += 1
     assert checked >= 30
+
+
+def test_choosing_a_concave_areas_rows_is_announced(monkeypatch):
+    """choose_rows (solve's and rows' row choice) tells its progress callback when a concave
+    area's cell decompositions are tried and the choice lasts (the 2 s timer fires at once
+    here), and returns the rows generate_rows gives; a convex area is not announced."""
+    from cppmodel import pipeline
+
+    class AtOnce:  # a Timer that fires when started
+        def __init__(self, _delay, fn, args):
+            self.fn, self.args, self.daemon = fn, args, False
+
+        def start(self):
+            self.fn(*self.args)
+
+        def cancel(self):
+            pass
+
+    monkeypatch.setattr(pipeline.threading, "Timer", AtOnce)
+    said = []
+    bay = make_instance(area={"polygon": [list(p) for p in CONCAVE["bay"]]})
+    sweep, seconds = pipeline.choose_rows(bay, said.append, "; --time-limit starts after it")
+    assert sweep.rows == generate_rows(bay).rows and seconds >= 0
+    assert len(said) == 1 and "cell decompositions are tried" in said[0] and said[0].endswith("starts after it)")
+    pipeline.choose_rows(make_instance(), said.append)
+    assert len(said) == 1
