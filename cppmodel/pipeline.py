@@ -17,6 +17,7 @@ from dataclasses import dataclass, replace
 from cppmodel.area.geometry import Sweep, generate_rows
 from cppmodel.area.limits import check_dense, check_size
 from cppmodel.area.model import Instance, Row
+from cppmodel.bounds import lower_bound
 from cppmodel.budget import Budget
 from cppmodel.config import Config
 from cppmodel.errors import InputError, PlanError
@@ -89,10 +90,10 @@ def run(inst: Instance, method: str, cfg: Config | None = None, *, seed: int = 0
     if plan.has_routes and (plan.bound_min is None or m.kind == "milp"):
         plan = with_proven_bound(plan, problem, cfg)
     if sorties and plan.has_routes and not plan.stats.get("planned_sorties"):
-        one_battery = plan
-        plan = in_sorties(plan, graph, problem.prio)
+        one_battery, counted = plan, lower_bound(graph, problem.prio)  # once, for both cuts into sorties
+        plan = in_sorties(plan, graph, problem.prio, counted)
         if m.name in SORTIE_FLEET_METHODS and plan.has_routes:
-            plan = sortie_fleet(plan, one_battery, problem, graph, cfg, budget, seed)
+            plan = sortie_fleet(plan, one_battery, problem, graph, cfg, budget, seed, counted)
     plan = _checked(plan, m, graph, problem.prio)
     if sweep_s:
         plan = plan.with_(stats={**plan.stats, "sweep_seconds": round(sweep_s, 3)})
@@ -168,7 +169,6 @@ def with_proven_bound(plan: Plan, problem: Problem, cfg: Config) -> Plan:
     formulation's strength, which ``benchmarks/bench_models.py`` reports), so the plans
     of every solver follow one rule, whether the solver reports a bound or not.
     """
-    from cppmodel.bounds import lower_bound
     from cppmodel.methods.exact import dp_graph, solve_exact, too_big
 
     if plan.makespan_min is None or plan.makespan_min <= 0:

@@ -27,7 +27,7 @@ SORTIE_FLEET_SWAPS = 1  # rounds of the UAV-order descent in fast's start (a fle
 
 
 def sortie_fleet(plan: Plan, one_battery: Plan, problem: Problem, graph: Graph, cfg: Config, budget: Budget,
-                  seed: int) -> Plan:
+                  seed: int, counted: tuple[float, str] | None = None) -> Plan:
     """``plan`` (a one-battery plan cut into sorties), or ``fast``'s plan for a fleet in which every
     sortie is a UAV of its own (:func:`~cppmodel.routing.sorties.sortie_fleet`) where that is shorter;
     up to ``RESPLIT_MAX_ROWS`` rows (3,000 rows and 20 UAVs: about 30 s against 5 s).
@@ -38,7 +38,7 @@ def sortie_fleet(plan: Plan, one_battery: Plan, problem: Problem, graph: Graph, 
     With targets each owner of ``plan`` flies its target rows first, as it did there
     (``max_per_uav`` kept): in a sortie of their own, after which its fleet sorties launch
     (:func:`in_sorties` may then join them). ``stats.sortie_fleet_min``: the other
-    candidate's makespan.
+    candidate's makespan. ``counted``: as for :func:`in_sorties`.
     """
     from cppmodel.plans.plan import make_plan
     from cppmodel.routing.sorties import join_sorties, sortie_fleet
@@ -62,7 +62,7 @@ def sortie_fleet(plan: Plan, one_battery: Plan, problem: Problem, graph: Graph, 
                        instance=plan.instance, method=plan.method, status=one_battery.status,
                        bound_min=one_battery.bound_min, solve_seconds=one_battery.solve_seconds + found.solve_seconds,
                        solver=one_battery.solver, message=one_battery.message, stats=one_battery.stats)
-    other = in_sorties(joined, graph, problem.prio)
+    other = in_sorties(joined, graph, problem.prio, counted)
     if not other.has_routes or other.makespan_min >= plan.makespan_min - 1e-9:
         return plan.with_(stats={**plan.stats, "sortie_fleet_min": other.makespan_min})
     return other.with_(stats={**other.stats, "sortie_fleet_min": other.makespan_min,
@@ -93,7 +93,7 @@ def _resplit_in_sorties(graph: Graph, sorties: list, prio=None) -> list | None:
     return None if any(c is None for c in cuts) else cuts
 
 
-def in_sorties(plan: Plan, graph: Graph, prio=None) -> Plan:
+def in_sorties(plan: Plan, graph: Graph, prio=None, counted: tuple[float, str] | None = None) -> Plan:
     """A plan made without the flight limit, each UAV's rows cut into sorties that keep it.
 
     The method planned as if one battery flew everything; landing between rows costs
@@ -105,7 +105,8 @@ def in_sorties(plan: Plan, graph: Graph, prio=None) -> Plan:
     (:func:`cppmodel.routing.sorties.sortie_flights`); such a plan is no longer proven
     optimal (``feasible``, gap from the better bound). The UAVs' shares are then cut again
     with the swaps counted, where that is shorter, each owner keeping its target rows first
-    (``stats.sortie_resplit_from_min``: the makespan before).
+    (``stats.sortie_resplit_from_min``: the makespan before). ``counted``: the cheap bounds
+    on ``graph`` (:func:`cppmodel.bounds.lower_bound`) when the caller has them already.
     """
     from cppmodel.plans.plan import make_plan
     from cppmodel.routing.sorties import cut_sorties, hand_over
@@ -139,7 +140,7 @@ def in_sorties(plan: Plan, graph: Graph, prio=None) -> Plan:
         if after < before - 1e-9:
             sorties, stats["sortie_resplit_from_min"] = again, before
             n = [len(s) for s in sorties]
-    counted, name = lower_bound(graph, prio)
+    counted, name = counted or lower_bound(graph, prio)
     if bound is None or counted > bound:
         bound, stats["bound_from"] = counted, f"{name} with sorties"
     handed_note = f"rows {', '.join(map(str, moved))} handed to UAVs fast enough to fly them alone, " if moved else ""
