@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import dataclasses
+import itertools
+import math
 
 import numpy as np
 import pytest
@@ -193,3 +195,84 @@ def test_workload_is_exact_on_a_square_loop():
     best = solve_exact(g).makespan_min
     assert workload(g) == pytest.approx(best, rel=1e-12)
     assert max(b(g) for b in BOUNDS.values()) <= best * (1 + 1e-12)
+
+
+# ------------------------------------------------------------ the flyable-set bound (battery swaps)
+
+def _battery(seed: int) -> Graph:
+    """instance(seed) with a battery of 1-2.5 times its farthest row's out and back, and 0-8 min swaps."""
+    from cppmodel.routing.split import row_out_and_back
+
+    g = instance(seed)
+    rng = np.random.default_rng(10_000 + seed)
+    alone = float(np.minimum(*row_out_and_back(g)).min(axis=0).max())
+    return dataclasses.replace(g, max_flight_time_min=alone * float(rng.uniform(1.0, 2.5)),
+                               battery_swap_min=float(rng.uniform(0.0, 8.0)))
+
+
+@pytest.mark.parametrize("seed", range(0, 200, 25))
+def test_flyable_bound_below_the_sortie_optimum(seed):
+    """On 25 seeded instances each (mixed speeds, wind, rows parallel or not, batteries of 1-2.5
+    farthest rows): the flyable-set bound stays at or below exact's optimum with sorties, and on
+    some of them it is above every cheap bound (it is the bound that counts whole rows per battery)."""
+    from cppmodel.bounds.flyable import flyable_bound
+
+    checked = above = 0
+    for s in range(seed, seed + 25):
+        g = _battery(s)
+        best = solve_exact(g)
+        if not best.has_routes:
+            continue
+        checked += 1
+        b = flyable_bound(g)
+        assert b <= best.makespan_min * (1 + 1e-9), f"above the sortie optimum on instance {s}"
+        above += b > max(bound(g) for bound in BOUNDS.values()) + 1e-9
+    assert checked >= 20 and above >= 5
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_flyable_sets_are_every_set_one_battery_flies(seed):
+    """The listing against brute force: every row set whose best closed flight (every order and
+    direction, timed from coordinates) keeps the battery, and only those, with that flight."""
+    from conftest import best_flight
+    from cppmodel.bounds.flyable import flyable_sets
+
+    rng = np.random.default_rng(70 + seed)
+    rows = parallel_rows(rng, 6) if seed % 2 else random_rows(rng, 6)
+    launch = tuple(float(x) for x in rng.uniform(-500, 1500, 2))
+    g0 = graph_of(rows_instance(rows, uavs=2, launch=launch))
+    wind = (float(rng.uniform(-150, 150)), float(rng.uniform(-150, 150))) if seed % 3 else (0.0, 0.0)
+    v = float(g0.airspeed[0])
+    speeds = np.array([v, 0.8 * v])  # the listing flies the faster UAV
+    flights = {S: best_flight(rows, S, launch, v, wind=wind if any(wind) else None)
+               for n in range(1, 7) for S in itertools.combinations(range(6), n)}
+    lim = float(np.quantile([f for S, f in flights.items() if len(S) == 2], 0.6))
+    lim = max(lim, max(flights[(r,)] for r in range(6)))
+    g = dataclasses.replace(Graph(g0.points, speeds, g0.setup_time_min, g0.operators, lim, wind),
+                            battery_swap_min=3.0)
+    sets, got = flyable_sets(g)
+    want = {S: f for S, f in flights.items() if f <= lim * (1 + 1e-9)}
+    assert sorted(sets) == sorted(want) and len(want) > 6
+    assert dict(zip(sets, got.tolist())) == pytest.approx(want, rel=1e-6)
+
+
+def test_flyable_bound_counts_one_row_per_battery_by_hand(monkeypatch):
+    """Four rows 3 km off, a battery that flies any one of them but no two: every sortie flies
+    one row, so one UAV needs delay + every row's out and back + 3 swaps, which the bound finds
+    exactly (the exact DP agrees); the cheap bounds, which divide rows among batteries, stay
+    below it. Above the listing's cap the bound gives way to them."""
+    import cppmodel.bounds.flyable as fl
+
+    rows = [((0.0, 3000.0 + 150 * i), (1500.0, 3000.0 + 150 * i)) for i in range(4)]
+    g = dataclasses.replace(graph_of(rows_instance(rows, uavs=1, max_flight=12.0)), battery_swap_min=3.0)
+    v = float(g.airspeed[0])
+    alone = [(3000 + 150 * i + 1500 + math.hypot(1500, 3000 + 150 * i)) / v for i in range(4)]
+    assert max(alone) < 12.0 < (3000 + 1500 + 150 + 1500 + 3150) / v  # one row fits, the closest two do not
+    by_hand = g.delay(1) + sum(alone) + 3 * 3.0
+    assert fl.flyable_bound(g) == pytest.approx(by_hand, rel=1e-6)
+    assert solve_exact(g).makespan_min == pytest.approx(by_hand, rel=1e-9)
+    assert lower_bound(g) == (pytest.approx(by_hand, rel=1e-6), "flyable sets")
+    assert max(bound(g) for bound in BOUNDS.values()) < by_hand - 1.0
+    monkeypatch.setattr(fl, "MAX_SETS", 2)
+    assert fl.flyable_sets(g) is None and fl.flyable_bound(g) == 0.0
+    assert lower_bound(g)[1] != "flyable sets"

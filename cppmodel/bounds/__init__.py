@@ -3,7 +3,8 @@
 :func:`lower_bound` returns the largest of three bounds (:func:`out_and_back` and
 :func:`workload` here, :func:`~cppmodel.bounds.reach.reach` in :mod:`.reach`), each
 valid for eqs 3-9 with eq 3's launch delays, the flight limit and targets first (which
-only restrict the plans).
+only restrict the plans); with battery swaps a fourth, the flyable-set bound of
+:mod:`.flyable` (every row set one battery flies, and an LP), whose listing is capped.
 Notation: UAV k (1-based) has delay ``d_k = t_s ceil(k/O)``, nondecreasing in k; a used
 UAV's time is ``T_k = d_k + F_k`` with ``F_k`` its closed flight; every row is flown whole
 by one UAV. Two facts carry all three bounds:
@@ -23,6 +24,7 @@ import numpy as np
 
 from cppmodel.graph import Graph
 from cppmodel.bounds.reach import reach
+from cppmodel.bounds.flyable import flyable_bound
 from cppmodel.routing.arcs import row_neighbours
 from cppmodel.routing.sorties import flight_budget, sortie_flights
 from cppmodel.routing.split import row_out_and_back
@@ -190,11 +192,14 @@ def lower_bound(graph: Graph, prio=None) -> tuple[float, str]:
     Returns
     -------
     (float, str)
-        The bound in minutes and its name: ``out-and-back``, ``workload`` or ``reach``.
+        The bound in minutes and its name: ``out-and-back``, ``workload``, ``reach`` or
+        (battery swaps) ``flyable sets``.
     """
     if graph.n_rows == 0:
         return 0.0, "empty"
     found = {"out-and-back": out_and_back(graph, prio), "workload": workload(graph, prio),
              "reach": reach(graph, prio)}
+    if graph.multi_sortie:
+        found["flyable sets"] = flyable_bound(graph, prio)
     name = max(found, key=lambda k: (found[k], k))
     return found[name], name

@@ -1,0 +1,244 @@
+"""The flyable-set bound for battery swaps: every row set one battery can fly, and a set-partitioning LP.
+
+Where a battery flies only a few rows, the cheap bounds of :mod:`cppmodel.bounds` let
+rows be divided among sorties, so they miss what a tight battery costs most: a sortie
+holds whole rows (two of 2.2 min where 2.4 would fit), and each sortie flies its own way
+out and home. Here every row set S that one battery can fly is listed with its least
+closed flight ``f(S)`` (Held-Karp over its rows, both directions, launch point to launch
+point), which is exactly what the brute force would charge.
+
+*Listing.* The fastest airspeed is fastest on every arc (in a uniform wind its disc of
+ground moves contains the slower ones'), so its ``f(S)`` is below every UAV's flight
+over S. By the triangle inequality a row taken out of a closed flight never lengthens
+it, so ``f`` grows with S and a set is flyable only if all its subsets are: the sets are
+built size by size from the flyable ones (the Apriori join), and Held-Karp runs batched
+in numpy over the candidates of one size.
+
+*The bound.* A plan with N sorties covers each row once with N flyable sets, so its
+flights add up to at least ``W(N) = min sum f(S) x_S`` over ``x >= 0`` with each row
+covered once and ``sum x_S = N`` (an LP, solved by HiGHS for each N that can matter).
+At makespan T, UAV k has ``T - d_k`` after its delay for flights and swaps, so (a) the
+N sorties fly at most the N largest entries of :func:`~cppmodel.routing.sorties.sortie_flights`
+over the fleet (as in :func:`cppmodel.bounds._sortie_workload`), and (b) flights plus
+one swap per sortie add up to at most ``sum_k max(0, T - d_k + s)`` (a used UAV lands
+once fewer than it takes off). T is proven only if some N meets both; the bound is the
+least such T (bisection). Targets first only restrict plans, so the bound ignores them.
+
+The listing is capped (``MAX_SETS`` sets, ``MAX_WORK`` Held-Karp operations): with a
+battery that flies many rows the sets explode and the bound gives way (returns 0) to the
+cheap ones, which are then close anyway.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from cppmodel.graph import Graph
+from cppmodel.routing.sorties import sortie_flights
+
+MAX_SETS = 60_000
+MAX_WORK = 4e8  # Held-Karp element operations over all candidate sets
+TOL = 1e-9
+_BATCH_ELEMENTS = 4_000_000  # dp entries per batch (32 MB)
+
+
+def _closed_flights(graph: Graph, k: int, sets: np.ndarray) -> np.ndarray:
+    """Least closed flight of UAV k through each row set (rows of ``sets``, each of size q): batched Held-Karp.
+
+    ``dp(mask, j, f)``: from the launch point over the rows of ``mask``, ending by flying
+    row j in direction f (0: start to end), stored as ``dp[mask][:, 2 j + f]``.
+    O(n q^2 2^q) elements in O(q 2^q) numpy steps.
+    """
+    n, q = sets.shape
+    entry = 2 * sets[:, :, None] + 1 + np.array([0, 1])  # (n, q, 2) node entering each row, each way
+    exit_ = 2 * sets[:, :, None] + 2 - np.array([0, 1])
+    t = lambda i, j: graph.arc_time(k, i, j)  # noqa: E731
+    fly = t(entry, exit_)
+    out = t(np.zeros_like(entry), entry) + fly
+    home = t(exit_, np.zeros_like(exit_))
+    if q == 1:
+        return (out + home).min(axis=(1, 2))
+    hop = t(exit_.reshape(1, n, 1, 2 * q), entry.transpose(1, 0, 2)[:, :, :, None])  # (j, n, f, i e)
+    dp = np.full((1 << q, n, 2 * q), np.inf)  # (mask, set, last row and way), contiguous per mask
+    for j in range(q):
+        dp[1 << j][:, 2 * j:2 * j + 2] = out[:, j]
+    for mask in range(3, 1 << q):
+        if mask & (mask - 1) == 0:
+            continue
+        for j in range(q):
+            if mask >> j & 1:
+                dp[mask][:, 2 * j:2 * j + 2] = (dp[mask ^ (1 << j)][:, None, :] + hop[j]).min(axis=2) + fly[:, j]
+    return (dp[-1] + home.reshape(n, 2 * q)).min(axis=1)
+
+
+def _fastest(graph: Graph) -> int:
+    """The UAV (0-based) of the highest airspeed: the least time on every arc."""
+    return int(np.argmax(graph.airspeed))
+
+
+def flyable_sets(graph: Graph, max_sets: int | None = None, max_work: float | None = None
+                 ) -> tuple[list[tuple[int, ...]], np.ndarray] | None:
+    """Every row set one battery can fly (fastest UAV), with its least closed flight; None above the caps.
+
+    Parameters
+    ----------
+    graph : Graph
+        A graph with a flight limit.
+    max_sets, max_work : int, float, optional
+        Give up beyond this many sets, or this many Held-Karp element operations
+        (default ``MAX_SETS``, ``MAX_WORK``).
+
+    Returns
+    -------
+    (sets, flights) or None
+        Sorted row tuples and their flights in minutes.
+    """
+    lim = graph.max_flight_time_min
+    if lim is None:
+        return None
+    max_sets = MAX_SETS if max_sets is None else max_sets
+    max_work = MAX_WORK if max_work is None else max_work
+    k, cap = _fastest(graph), lim * (1 + TOL) + TOL
+    level = np.arange(graph.n_rows, dtype=np.int64)[:, None]
+    sets: list[tuple[int, ...]] = []
+    flights: list[np.ndarray] = []
+    work = 0.0
+    rate = 1.0  # share of the last size's candidates that a battery flies
+    while len(level):
+        q = level.shape[1]
+        work += len(level) * q * q * 4.0 * (1 << q)
+        if work > max_work or len(sets) + rate * len(level) > 2 * max_sets:
+            return None  # over the cap, or twice over it if the last size's share flies: skip the Held-Karp
+        per = max(1, _BATCH_ELEMENTS // ((1 << q) * q * 2))
+        f = np.concatenate([_closed_flights(graph, k, level[i:i + per]) for i in range(0, len(level), per)])
+        keep = f <= cap
+        rate = float(keep.mean())
+        level, f = level[keep], f[keep]
+        sets.extend(map(tuple, level.tolist()))
+        flights.append(f)
+        if len(sets) > max_sets:
+            return None
+        level = _join(level, 2 * max_sets)
+        if level is None:
+            return None
+    return sets, np.concatenate(flights) if flights else np.zeros(0)
+
+
+def _void(rows: np.ndarray) -> np.ndarray:
+    """Each row of a 2-d int array as one opaque value (for sorting and membership)."""
+    rows = np.ascontiguousarray(rows)
+    return rows.view(np.dtype((np.void, rows.dtype.itemsize * rows.shape[1]))).ravel()
+
+
+def _join(level: np.ndarray, most: int) -> np.ndarray | None:
+    """Apriori: the (q+1)-sets whose q-subsets are all in ``level`` (sorted rows, lexicographic order);
+    None when the join of two sets sharing their first q - 1 rows gives more than ``most``."""
+    n, q = level.shape
+    if n < 2:
+        return np.zeros((0, q + 1), dtype=np.int64)
+    head = np.ones(n, dtype=bool)  # runs sharing the first q - 1 rows
+    head[1:] = (level[1:, :-1] != level[:-1, :-1]).any(axis=1)
+    ends = np.append(np.flatnonzero(head)[1:], n)[np.cumsum(head) - 1]
+    later = ends - np.arange(n) - 1  # partners of each set within its run
+    if int(later.sum()) > most:
+        return None
+    a = np.repeat(np.arange(n), later)
+    b = a + 1 + np.arange(len(a)) - np.repeat(np.cumsum(later) - later, later)
+    cand = np.concatenate([level[a], level[b, -1:]], axis=1)
+    known = np.sort(_void(level))
+    ok = np.ones(len(cand), dtype=bool)
+    for i in range(q - 1):  # the subsets without row i (those without the last two are a and b)
+        sub = _void(np.delete(cand, i, axis=1))
+        pos = np.minimum(np.searchsorted(known, sub), len(known) - 1)
+        ok &= known[pos] == sub
+    return cand[ok]
+
+
+class _Cover:
+    """The LP ``W(N) = min sum f(S) x_S``: every row covered once by the flyable sets, ``sum x_S = N``."""
+
+    def __init__(self, sets: list[tuple[int, ...]], flights: np.ndarray, R: int) -> None:
+        import highspy
+        from pyomo.common.tee import capture_output
+
+        self.hs, self.R = highspy, R
+        with capture_output(capture_fd=True):  # HiGHS prints its banner on stdout when made
+            h = self.h = highspy.Highs()
+            h.setOptionValue("output_flag", False)
+        n = len(sets)
+        h.addVars(n, np.zeros(n), np.full(n, highspy.kHighsInf))
+        h.changeColsCost(n, np.arange(n, dtype=np.int32), flights.astype(float))
+        size = np.fromiter((len(s) for s in sets), dtype=np.int64, count=n)
+        col = np.repeat(np.arange(n, dtype=np.int32), size)
+        row = np.fromiter((r for s in sets for r in s), dtype=np.int64, count=int(size.sum()))
+        order = np.argsort(row, kind="stable")
+        starts = np.searchsorted(row[order], np.arange(R)).astype(np.int32)
+        ones = np.ones(R)
+        h.addRows(R, ones, ones, len(order), starts, col[order], np.ones(len(order)))
+        h.addRow(0.0, float(n), n, np.arange(n, dtype=np.int32), np.ones(n))  # the count of sorties
+        self.n = n
+
+    def least(self, N: int | None = None) -> float:
+        """W(N), or the least over every N (None); inf when no N sets cover the rows, 0 when HiGHS
+        cannot tell (no claim). The optimum is lowered by 1e-7 of itself, HiGHS's feasibility tolerance."""
+        lo, hi = (0.0, float(self.n)) if N is None else (float(N), float(N))
+        self.h.changeRowBounds(self.R, lo, hi)
+        self.h.run()
+        status = self.h.getModelStatus()
+        if status == self.hs.HighsModelStatus.kInfeasible:
+            return math.inf
+        if status != self.hs.HighsModelStatus.kOptimal:
+            return 0.0
+        return float(self.h.getInfo().objective_function_value) * (1 - 1e-7)
+
+
+def _least(covers, hi: float) -> float:
+    """The least T >= 0 at which the nondecreasing test ``covers`` holds (``hi`` doubled until it does)."""
+    while not covers(hi):
+        hi *= 2.0
+    lo = 0.0
+    while hi - lo > 1e-12 * hi:
+        mid = 0.5 * (lo + hi)
+        lo, hi = (lo, mid) if covers(mid) else (mid, hi)
+    return hi
+
+
+def flyable_bound(graph: Graph, prio=None, listed=None) -> float:
+    """The flyable-set bound (module docstring); 0 without battery swaps or above the listing's caps.
+
+    ``listed`` may pass :func:`flyable_sets`' result when it is already known; ``prio`` is
+    accepted for the common signature and ignored (targets first only restricts plans).
+    """
+    if not graph.multi_sortie or graph.n_rows == 0:
+        return 0.0
+    listed = listed if listed is not None else flyable_sets(graph)
+    if listed is None:
+        return 0.0
+    sets, flights = listed
+    R, swap = graph.n_rows, float(graph.battery_swap_min)
+    if len({r for s in sets for r in s}) < R:
+        return 0.0  # a row no battery flies: unflyable_row says so
+    d = np.array([graph.delay(k + 1) for k in range(graph.uavs)])
+    start = float(d.max()) + 1.0
+
+    def by_swaps(need: float) -> float:  # (b): least T with sum_k max(0, T - d_k + s) >= need
+        return _least(lambda T: float(np.maximum(0.0, T - d + swap).sum()) >= need * (1 - 1e-12), start + need)
+
+    def by_sorties(N: int, need: float) -> float:  # (a): least T whose N largest sorties fly need
+        def covers(T: float) -> bool:
+            f = np.sort(sortie_flights(graph, T - d).ravel())[::-1]
+            return float(f[:N].sum()) >= need * (1 - 1e-12)
+        return _least(covers, start + need)
+
+    lp = _Cover(sets, flights, R)
+    floor_w = lp.least()
+    best = math.inf
+    for N in range(math.ceil(R / max(len(s) for s in sets)), R + 1):
+        if by_swaps(floor_w + swap * N) >= best:
+            break  # (b) with the least flight of any N grows with N: no larger N does better
+        w = lp.least(N)
+        if math.isfinite(w):
+            best = min(best, max(by_sorties(N, w), by_swaps(w + swap * N)))
+    return best if math.isfinite(best) else 0.0
