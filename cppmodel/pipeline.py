@@ -29,6 +29,7 @@ from cppmodel.plans.plan import Plan, no_plan, relative_gap
 from cppmodel.plans.targets import priority_rows, target_reports, targets_first_ok
 from cppmodel.routing.split import unflyable_row
 from cppmodel.sortieplan import in_sorties, sortie_fleet
+from cppmodel.sortiesets import set_partition
 
 load_config = registry.load_config
 SORTIE_FLEET_METHODS = ("fast", "auto")  # also plan each sortie as a UAV (cppmodel.sortieplan.sortie_fleet)
@@ -94,6 +95,7 @@ def run(inst: Instance, method: str, cfg: Config | None = None, *, seed: int = 0
         plan = in_sorties(plan, graph, problem.prio, counted)
         if m.name in SORTIE_FLEET_METHODS and plan.has_routes:
             plan = sortie_fleet(plan, one_battery, problem, graph, cfg, budget, seed, counted)
+            plan = set_partition(plan, graph, problem.prio)
     plan = _checked(plan, m, graph, problem.prio)
     if sweep_s:
         plan = plan.with_(stats={**plan.stats, "sweep_seconds": round(sweep_s, 3)})

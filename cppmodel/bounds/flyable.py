@@ -39,6 +39,7 @@ from cppmodel.graph import Graph
 from cppmodel.routing.sorties import sortie_flights
 
 MAX_SETS = 60_000
+MAX_CANDIDATES = 120_000  # sets of one size to try (the join's output, before Held-Karp)
 MAX_WORK = 4e8  # Held-Karp element operations over all candidate sets
 TOL = 1e-9
 _BATCH_ELEMENTS = 4_000_000  # dp entries per batch (32 MB)
@@ -88,7 +89,7 @@ def flyable_sets(graph: Graph, max_sets: int | None = None, max_work: float | No
         A graph with a flight limit.
     max_sets, max_work : int, float, optional
         Give up beyond this many sets, or this many Held-Karp element operations
-        (default ``MAX_SETS``, ``MAX_WORK``).
+        (default ``MAX_SETS``, ``MAX_WORK``); also beyond ``MAX_CANDIDATES`` sets of one size to try.
 
     Returns
     -------
@@ -109,7 +110,7 @@ def flyable_sets(graph: Graph, max_sets: int | None = None, max_work: float | No
     while len(level):
         q = level.shape[1]
         work += len(level) * q * q * 4.0 * (1 << q)
-        if work > max_work or len(sets) + rate * len(level) > 2 * max_sets:
+        if work > max_work or len(sets) + rate * len(level) > 2 * MAX_SETS:
             return None  # over the cap, or twice over it if the last size's share flies: skip the Held-Karp
         per = max(1, _BATCH_ELEMENTS // ((1 << q) * q * 2))
         f = np.concatenate([_closed_flights(graph, k, level[i:i + per]) for i in range(0, len(level), per)])
@@ -120,7 +121,7 @@ def flyable_sets(graph: Graph, max_sets: int | None = None, max_work: float | No
         flights.append(f)
         if len(sets) > max_sets:
             return None
-        level = _join(level, 2 * max_sets)
+        level = _join(level, MAX_CANDIDATES)
         if level is None:
             return None
     return sets, np.concatenate(flights) if flights else np.zeros(0)

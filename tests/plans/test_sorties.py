@@ -626,3 +626,69 @@ def test_the_summary_lists_each_uavs_sorties_and_swaps(tmp_path):
     assert found, proc.stdout
     n, swaps, plural = int(found[1]), int(found[2]), found[3]
     assert swaps == n - 1 and (plural == "s") == (swaps > 1)
+
+
+def _tight_battery(seed):
+    """3-7 rows on parallel lines, 1-3 UAVs of one airspeed, a battery of 1-1.6 farthest rows, 0-8 min swaps."""
+    import numpy as np
+
+    rng = np.random.default_rng(900 + seed)
+    n, m = int(rng.integers(3, 8)), int(rng.integers(1, 4))
+    rows = [((100.0 + float(x), 150.0 * i + 100.0), (100.0 + float(x) + float(ln), 150.0 * i + 100.0))
+            for i, (x, ln) in enumerate(zip(rng.uniform(0, 300, n), rng.uniform(400, 1500, n)))]
+    g0 = graph_of(rows_instance(rows, uavs=m, operators=int(rng.integers(1, 3))))
+    alone = max(g0.flight(0, [(r, False)]) for r in range(n))
+    return replace(g0, max_flight_time_min=float(rng.uniform(1.0, 1.6)) * alone,
+                   battery_swap_min=float(rng.uniform(0.0, 8.0)))
+
+
+@pytest.mark.parametrize("seed", range(16))
+def test_set_partition_finds_the_sortie_optimum(seed):
+    """From the worst plan (UAV 1 flies every row in a sortie of its own), the set partition solved
+    to the end gives exact's optimum with sorties, passes the checker, and says what it replaced;
+    each of its sorties is flown in the best order and directions (brute force over the set)."""
+    from cppmodel.methods.exact import solve_exact
+    from cppmodel.sortiesets import set_partition
+
+    g = _tight_battery(seed)
+    worst = make_plan(g, [], sorties=[[[(r, False)] for r in range(g.n_rows)]], instance="t", method="fast")
+    best = solve_exact(g).makespan_min
+    out = set_partition(worst, g, nodes=10**6)
+    assert out.makespan_min == pytest.approx(best, rel=1e-9) and plan_problems(out, g) == []
+    if best < worst.makespan_min - 1e-9:
+        assert out.stats["sortie_sets_from_min"] == worst.makespan_min and "set partition" in out.message
+    assert set_partition(out, g, nodes=10**6) is out  # nothing shorter: the plan is kept
+
+
+def test_best_sequence_is_the_least_closed_flight():
+    """best_sequence against every order and direction of a few rows (rows not parallel, in wind)."""
+    import numpy as np
+
+    from conftest import random_rows
+    from cppmodel.graph import Graph
+    from cppmodel.sortiesets import best_sequence
+
+    rng = np.random.default_rng(5)
+    g0 = graph_of(rows_instance(random_rows(rng, 5), uavs=1, launch=(300.0, -200.0)))
+    g = Graph(g0.points, g0.airspeed, g0.setup_time_min, g0.operators, None, (120.0, -60.0))
+    rows = [0, 2, 3, 4]
+    seq = best_sequence(g, 0, rows)
+    brute = min(g.flight(0, list(zip(p, d))) for p in itertools.permutations(rows)
+                for d in itertools.product((False, True), repeat=len(rows)))
+    assert sorted(r for r, _ in seq) == rows and g.flight(0, seq) == pytest.approx(brute, rel=1e-12)
+
+
+def test_set_partition_leaves_targets_and_mixed_speeds_alone():
+    """With targets (their order inside a sortie) or two airspeeds (the sets' flights are the
+    fastest UAV's) the set partition is not exact, so the plan is returned as it came."""
+    import numpy as np
+
+    from cppmodel.plans.targets import PriorityRows
+    from cppmodel.sortiesets import set_partition
+
+    g = _tight_battery(1)  # three UAVs
+    worst = make_plan(g, [], sorties=[[[(r, False)] for r in range(g.n_rows)]], instance="t", method="fast")
+    prio = PriorityRows(rows=(0,), reversed=(False,), counts=(1,), max_per_uav=None)
+    assert set_partition(worst, g, prio) is worst
+    two = replace(g, airspeed=g.airspeed[0] * np.linspace(1.0, 1.2, g.uavs))
+    assert g.uavs > 1 and set_partition(worst, two) is worst

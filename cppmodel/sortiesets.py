@@ -1,0 +1,128 @@
+"""Sorties chosen among the flyable sets: where a battery flies only a few rows, a set partition.
+
+A search that plans one battery per UAV and cuts it into sorties (:mod:`cppmodel.sortieplan`),
+or plans a fleet of sorties, still chooses rows by neighbourhood; with a tight battery
+what matters is which whole rows share a battery. :func:`set_partition` lists every row
+set one battery can fly with its least closed flight (:func:`cppmodel.bounds.flyable.flyable_sets`)
+and solves the exact model over them with HiGHS: binary ``x[k, S]`` (UAV k flies set S as
+one sortie), ``u[k]`` (UAV k is used, the used ones first), every row in one chosen set,
+and ``d_k + sum_S (f(S) + s) x[k, S] - s u[k] <= T``; minimise T. It is exact for one
+airspeed (the sets' flights are then every UAV's), so it runs only then, without targets
+(whose order inside the first sortie the sets do not keep), and only up to
+``MAX_BINARIES`` variables. HiGHS stops after its root node (``nodes``; deterministic, no
+wall clock), and the plan is kept only where it is shorter.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from cppmodel.bounds.flyable import flyable_sets
+from cppmodel.graph import Graph
+from cppmodel.plans.plan import Plan, make_plan, relative_gap
+
+MAX_BINARIES = 12_000  # x[k, S] over the UAVs and the sets
+SAFETY_S = 60.0  # HiGHS's wall-clock safety net (its root node takes a few seconds at 50 rows)
+
+
+def best_sequence(graph: Graph, k: int, rows) -> list[tuple[int, bool]]:
+    """UAV k's (0-based) least closed flight over ``rows`` as ``(row, reversed)`` pairs (Held-Karp with parents)."""
+    rows = list(rows)
+    q = len(rows)
+    node = [(2 * r + 1, 2 * r + 2) for r in rows]
+    t = lambda i, j: float(graph.arc_time(k, np.array(i), np.array(j)))  # noqa: E731
+    ends = [(node[j][f], node[j][1 - f]) for j in range(q) for f in (0, 1)]  # (entry, exit) of 2 j + f
+    fly = [t(a, b) for a, b in ends]
+    cost = {(1 << (s // 2), s): t(0, ends[s][0]) + fly[s] for s in range(2 * q)}
+    parent: dict = {}
+    for mask in range(1, 1 << q):
+        for s in range(2 * q):
+            if (mask, s) not in cost:
+                continue
+            for s2 in range(2 * q):
+                bit = 1 << (s2 // 2)
+                if mask & bit:
+                    continue
+                c = cost[mask, s] + t(ends[s][1], ends[s2][0]) + fly[s2]
+                if c < cost.get((mask | bit, s2), np.inf):
+                    cost[mask | bit, s2], parent[mask | bit, s2] = c, (mask, s)
+    full = (1 << q) - 1
+    state = min(((full, s) for s in range(2 * q)), key=lambda m_s: cost[m_s] + t(ends[m_s[1]][1], 0))
+    seq = []
+    while state is not None:
+        seq.append((rows[state[1] // 2], bool(state[1] % 2)))
+        state = parent.get(state)
+    return seq[::-1]
+
+
+def _choose(graph: Graph, sets, flights: np.ndarray, nodes: int) -> list[list[int]] | None:
+    """Per UAV, the indices of the sets it flies (the model of the module docstring); None without a solution."""
+    import highspy
+    from pyomo.common.tee import capture_output
+
+    with capture_output(capture_fd=True):  # HiGHS prints its banner on stdout when made
+        h = highspy.Highs()
+        h.setOptionValue("output_flag", False)
+    R, M, n, swap = graph.n_rows, graph.uavs, len(sets), float(graph.battery_swap_min)
+    inf = highspy.kHighsInf
+    nx, T = M * n, M * n + M  # x[k, i] at k n + i, u[k] at nx + k, then T
+    h.addVars(T + 1, np.zeros(T + 1), np.concatenate([np.ones(T), [inf]]))
+    h.changeColsCost(1, np.array([T], dtype=np.int32), np.array([1.0]))
+    h.changeColsIntegrality(T, np.arange(T, dtype=np.int32), np.full(T, highspy.HighsVarType.kInteger))
+    holders = [[] for _ in range(R)]
+    for i, s in enumerate(sets):
+        for r in s:
+            holders[r].append(i)
+    for r in range(R):  # every row in one chosen set
+        idx = np.array([k * n + i for k in range(M) for i in holders[r]], dtype=np.int32)
+        h.addRow(1.0, 1.0, len(idx), idx, np.ones(len(idx)))
+    for k in range(M):
+        xs = np.arange(k * n, (k + 1) * n, dtype=np.int32)
+        d = graph.delay(k + 1)  # d_k + sum (f + s) x - s u <= T
+        h.addRow(-inf, -d, n + 2, np.concatenate([xs, [nx + k, T]]).astype(np.int32),
+                 np.concatenate([flights + swap, [-swap, -1.0]]))
+        h.addRow(-inf, 0.0, n + 1, np.concatenate([xs, [nx + k]]).astype(np.int32),
+                 np.concatenate([np.ones(n), [-float(R)]]))  # only a used UAV flies
+        if k:  # the used UAVs come first (delays never fall along the order)
+            h.addRow(0.0, inf, 2, np.array([nx + k - 1, nx + k], dtype=np.int32), np.array([1.0, -1.0]))
+    h.setOptionValue("mip_max_nodes", int(nodes))
+    h.setOptionValue("time_limit", SAFETY_S)
+    h.run()
+    if h.getInfo().primal_solution_status != 2:  # kSolutionStatusFeasible
+        return None
+    x = np.asarray(h.getSolution().col_value[:nx]).reshape(M, n)
+    return [np.flatnonzero(x[k] > 0.5).tolist() for k in range(M)]
+
+
+def set_partition(plan: Plan, graph: Graph, prio=None, nodes: int = 1) -> Plan:
+    """``plan``, or the plan of the set partition (module docstring) where that is shorter.
+
+    ``stats.sortie_sets_from_min`` is then the makespan before; the bound is kept.
+    """
+    if (prio is not None or not graph.multi_sortie or not plan.has_routes or len(set(graph.airspeed.tolist())) > 1
+            or all(len(u.sorties) <= 1 for u in plan.uavs)):
+        return plan
+    t0 = time.perf_counter()
+    listed = flyable_sets(graph, max_sets=MAX_BINARIES // graph.uavs)
+    if listed is None:
+        return plan
+    sets, flights = listed
+    chosen = _choose(graph, sets, flights, nodes)
+    if chosen is None:
+        return plan
+    sorties = [[best_sequence(graph, k, sets[i]) for i in idx] for k, idx in enumerate(chosen)]
+    counts = ", ".join(f"UAV {k + 1}: {len(c)}" for k, c in enumerate(sorties) if len(c) > 1)
+    note = (f"flown in sorties ({counts}) chosen among the {len(sets)} row sets one battery flies (a set "
+            f"partition; {plan.makespan_min:.2f} min before), {graph.battery_swap_min:g} min on the ground per "
+            "battery swap")
+    kept = [part for part in plan.message.split("; ") if part and not part.startswith("flown in sorties (")]
+    out = make_plan(graph, [], sorties=sorties, instance=plan.instance, method=plan.method, status="feasible",
+                    bound_min=plan.bound_min, solve_seconds=plan.solve_seconds + time.perf_counter() - t0,
+                    solver=plan.solver, message="; ".join([note] + kept),
+                    stats={**plan.stats, "sortie_sets_from_min": plan.makespan_min})
+    if out.makespan_min >= plan.makespan_min - 1e-9:
+        return plan
+    bound = plan.bound_min
+    return out.with_(gap=relative_gap(out.makespan_min, bound) if bound is not None else None)
