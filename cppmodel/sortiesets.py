@@ -7,10 +7,12 @@ set one battery can fly with its least closed flight (:func:`cppmodel.bounds.fly
 and solves the exact model over them with HiGHS: binary ``x[k, S]`` (UAV k flies set S as
 one sortie), ``u[k]`` (UAV k is used, the used ones first), every row in one chosen set,
 and ``d_k + sum_S (f(S) + s) x[k, S] - s u[k] <= T``; minimise T. It is exact for one
-airspeed (the sets' flights are then every UAV's), so it runs only then, without targets
-(whose order inside the first sortie the sets do not keep), and only up to
-``MAX_BINARIES`` variables. HiGHS stops after its root node (``nodes``; deterministic, no
-wall clock), and the plan is kept only where it is shorter.
+airspeed (the sets' flights are then every UAV's), so it runs only then, and without
+targets (whose order inside the first sortie the sets do not keep). HiGHS stops after
+its root node (``nodes``; deterministic, no wall clock), and the plan is kept only where
+it is shorter. Above ``MAX_BINARIES``
+variables only the sets of least reduced cost in the LP of the flyable-set bound are
+offered (a restricted master: no longer exact, still a plan that the checker passes).
 """
 
 from __future__ import annotations
@@ -19,11 +21,11 @@ import time
 
 import numpy as np
 
-from cppmodel.bounds.flyable import flyable_sets
+from cppmodel.bounds.flyable import CoverLP, flyable_sets
 from cppmodel.graph import Graph
-from cppmodel.plans.plan import Plan, make_plan, relative_gap
+from cppmodel.plans.plan import Plan, make_plan
 
-MAX_BINARIES = 12_000  # x[k, S] over the UAVs and the sets
+MAX_BINARIES = 6_000  # x[k, S] over the UAVs and the sets; above, the sets of least reduced cost
 SAFETY_S = 60.0  # HiGHS's wall-clock safety net (its root node takes a few seconds at 50 rows)
 
 
@@ -57,8 +59,9 @@ def best_sequence(graph: Graph, k: int, rows) -> list[tuple[int, bool]]:
     return seq[::-1]
 
 
-def _choose(graph: Graph, sets, flights: np.ndarray, nodes: int) -> list[list[int]] | None:
-    """Per UAV, the indices of the sets it flies (the model of the module docstring); None without a solution."""
+def _choose(graph: Graph, sets, flights: np.ndarray, nodes: int) -> tuple[list[list[int]], bool] | None:
+    """Per UAV, the indices of the sets it flies (the model of the module docstring), and whether the
+    wall-clock safety net stopped HiGHS; None without a solution."""
     import highspy
     from pyomo.common.tee import capture_output
 
@@ -93,7 +96,8 @@ def _choose(graph: Graph, sets, flights: np.ndarray, nodes: int) -> list[list[in
     if h.getInfo().primal_solution_status != 2:  # kSolutionStatusFeasible
         return None
     x = np.asarray(h.getSolution().col_value[:nx]).reshape(M, n)
-    return [np.flatnonzero(x[k] > 0.5).tolist() for k in range(M)]
+    return [np.flatnonzero(x[k] > 0.5).tolist() for k in range(M)], \
+        h.getModelStatus() == highspy.HighsModelStatus.kTimeLimit
 
 
 def set_partition(plan: Plan, graph: Graph, prio=None, nodes: int = 1) -> Plan:
@@ -105,24 +109,27 @@ def set_partition(plan: Plan, graph: Graph, prio=None, nodes: int = 1) -> Plan:
             or all(len(u.sorties) <= 1 for u in plan.uavs)):
         return plan
     t0 = time.perf_counter()
-    listed = flyable_sets(graph, max_sets=MAX_BINARIES // graph.uavs)
+    listed = flyable_sets(graph)
     if listed is None:
         return plan
     sets, flights = listed
-    chosen = _choose(graph, sets, flights, nodes)
-    if chosen is None:
+    if len(sets) * graph.uavs > MAX_BINARIES:  # the sets the LP finds most worth flying
+        lp = CoverLP(sets, flights, graph.n_rows)
+        lp.least()
+        keep = np.sort(np.argsort(lp.reduced_costs(), kind="stable")[:MAX_BINARIES // graph.uavs])
+        sets, flights = [sets[i] for i in keep], flights[keep]
+    found = _choose(graph, sets, flights, nodes)
+    if found is None:
         return plan
+    chosen, stopped = found
     sorties = [[best_sequence(graph, k, sets[i]) for i in idx] for k, idx in enumerate(chosen)]
-    counts = ", ".join(f"UAV {k + 1}: {len(c)}" for k, c in enumerate(sorties) if len(c) > 1)
+    counts = ", ".join(f"UAV {k + 1}: {len(c)}" for k, c in enumerate(sorties) if len(c) > 1) or "one each"
     note = (f"flown in sorties ({counts}) chosen among the {len(sets)} row sets one battery flies (a set "
             f"partition; {plan.makespan_min:.2f} min before), {graph.battery_swap_min:g} min on the ground per "
-            "battery swap")
+            "battery swap" + (f" (HiGHS stopped by its {SAFETY_S:g} s safety net)" if stopped else ""))
     kept = [part for part in plan.message.split("; ") if part and not part.startswith("flown in sorties (")]
     out = make_plan(graph, [], sorties=sorties, instance=plan.instance, method=plan.method, status="feasible",
                     bound_min=plan.bound_min, solve_seconds=plan.solve_seconds + time.perf_counter() - t0,
                     solver=plan.solver, message="; ".join([note] + kept),
                     stats={**plan.stats, "sortie_sets_from_min": plan.makespan_min})
-    if out.makespan_min >= plan.makespan_min - 1e-9:
-        return plan
-    bound = plan.bound_min
-    return out.with_(gap=relative_gap(out.makespan_min, bound) if bound is not None else None)
+    return out if out.makespan_min < plan.makespan_min - 1e-9 else plan

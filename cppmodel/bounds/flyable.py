@@ -99,8 +99,20 @@ def flyable_sets(graph: Graph, max_sets: int | None = None, max_work: float | No
     lim = graph.max_flight_time_min
     if lim is None:
         return None
-    max_sets = MAX_SETS if max_sets is None else max_sets
-    max_work = MAX_WORK if max_work is None else max_work
+    key = (max_sets, max_work, MAX_SETS, MAX_WORK, MAX_CANDIDATES)
+    if _LAST[0] is graph and _LAST[1] == key:  # the bound and the set partition list the same graph's sets
+        return _LAST[2]
+    _LAST[:] = [graph, key, _listed(graph, MAX_SETS if max_sets is None else max_sets,
+                                    MAX_WORK if max_work is None else max_work)]
+    return _LAST[2]
+
+
+_LAST: list = [None, None, None]  # the last graph listed (graphs are frozen), its caps and its sets
+
+
+def _listed(graph: Graph, max_sets: int, max_work: float):
+    """:func:`flyable_sets` without the cache."""
+    lim = graph.max_flight_time_min
     k, cap = _fastest(graph), lim * (1 + TOL) + TOL
     level = np.arange(graph.n_rows, dtype=np.int64)[:, None]
     sets: list[tuple[int, ...]] = []
@@ -157,7 +169,7 @@ def _join(level: np.ndarray, most: int) -> np.ndarray | None:
     return cand[ok]
 
 
-class _Cover:
+class CoverLP:
     """The LP ``W(N) = min sum f(S) x_S``: every row covered once by the flyable sets, ``sum x_S = N``."""
 
     def __init__(self, sets: list[tuple[int, ...]], flights: np.ndarray, R: int) -> None:
@@ -193,6 +205,11 @@ class _Cover:
         if status != self.hs.HighsModelStatus.kOptimal:
             return 0.0
         return float(self.h.getInfo().objective_function_value) * (1 - 1e-7)
+
+    def reduced_costs(self) -> np.ndarray:
+        """Each set's reduced cost at the last optimum solved (how far it is from paying its way)."""
+        sol = self.h.getSolution()
+        return np.asarray(sol.col_dual, dtype=float)
 
 
 def _least(covers, hi: float) -> float:
@@ -233,7 +250,7 @@ def flyable_bound(graph: Graph, prio=None, listed=None) -> float:
             return float(f[:N].sum()) >= need * (1 - 1e-12)
         return _least(covers, start + need)
 
-    lp = _Cover(sets, flights, R)
+    lp = CoverLP(sets, flights, R)
     floor_w = lp.least()
     best = math.inf
     for N in range(math.ceil(R / max(len(s) for s in sets)), R + 1):

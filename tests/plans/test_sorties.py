@@ -692,3 +692,24 @@ def test_set_partition_leaves_targets_and_mixed_speeds_alone():
     assert set_partition(worst, g, prio) is worst
     two = replace(g, airspeed=g.airspeed[0] * np.linspace(1.0, 1.2, g.uavs))
     assert g.uavs > 1 and set_partition(worst, two) is worst
+
+
+def test_set_partition_over_the_sets_of_least_reduced_cost(monkeypatch):
+    """Above MAX_BINARIES only the sets of least reduced cost in the bound's LP are offered: the
+    plan still passes the checker, is never longer than the one given, and on most of these
+    instances is shorter than every row flown alone."""
+    import cppmodel.sortiesets as ss
+    from cppmodel.bounds.flyable import flyable_sets
+
+    restricted = shorter = 0
+    for seed in range(16):
+        g = _tight_battery(seed)
+        worst = make_plan(g, [], sorties=[[[(r, False)] for r in range(g.n_rows)]], instance="t", method="fast")
+        cap = g.uavs * 2 * g.n_rows
+        monkeypatch.setattr(ss, "MAX_BINARIES", cap)
+        out = ss.set_partition(worst, g, nodes=10**6)
+        assert plan_problems(out, g) == [] and out.makespan_min <= worst.makespan_min + 1e-9
+        if len(flyable_sets(g)[0]) * g.uavs > cap:
+            restricted += 1
+            shorter += out.makespan_min < worst.makespan_min - 1e-9
+    assert restricted >= 6 and shorter >= restricted - 2
