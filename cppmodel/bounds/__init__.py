@@ -1,4 +1,4 @@
-"""Proven lower bounds on eqs 3-9's optimal makespan, cheap at any size (O(R log R + R M)).
+"""Proven lower bounds on eqs 3-9's optimal makespan, cheap at any size (O(R log R + R M); sorties: capped).
 
 :func:`lower_bound` returns the largest of three bounds (:func:`out_and_back` and
 :func:`workload` here, :func:`~cppmodel.bounds.reach.reach` in :mod:`.reach`), each
