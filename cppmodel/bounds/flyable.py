@@ -213,9 +213,14 @@ class CoverLP:
 
 
 def _least(covers, hi: float) -> float:
-    """The least T >= 0 at which the nondecreasing test ``covers`` holds (``hi`` doubled until it does)."""
-    while not covers(hi):
+    """The least T >= 0 at which the nondecreasing test ``covers`` holds (``hi`` doubled until it does;
+    inf if it never does)."""
+    for _ in range(200):
+        if covers(hi):
+            break
         hi *= 2.0
+    else:
+        return math.inf
     lo = 0.0
     while hi - lo > 1e-12 * hi:
         mid = 0.5 * (lo + hi)
@@ -235,6 +240,7 @@ def flyable_bound(graph: Graph, prio=None, listed=None) -> float:
     if listed is None:
         return 0.0
     sets, flights = listed
+    flights = np.minimum(flights, graph.max_flight_time_min)  # within the tolerance above the limit: lower is safe
     R, swap = graph.n_rows, float(graph.battery_swap_min)
     if len({r for s in sets for r in s}) < R:
         return 0.0  # a row no battery flies: unflyable_row says so
