@@ -115,7 +115,7 @@ def set_partition(plan: Plan, graph: Graph, prio=None, nodes: int = 1) -> Plan:
     sets, flights = listed
     if len(sets) * graph.uavs > MAX_BINARIES:  # the sets the LP finds most worth flying
         lp = CoverLP(sets, flights, graph.n_rows)
-        lp.least()
+        lp.least_flight()
         keep = np.sort(np.argsort(lp.reduced_costs(), kind="stable")[:MAX_BINARIES // graph.uavs])
         sets, flights = [sets[i] for i in keep], flights[keep]
     found = _choose(graph, sets, flights, nodes)

@@ -23,6 +23,7 @@ import math
 import numpy as np
 
 from cppmodel.graph import Graph
+from cppmodel.bounds.bisection import least
 from cppmodel.bounds.reach import reach
 from cppmodel.bounds.flyable import flyable_bound
 from cppmodel.routing.arcs import row_neighbours
@@ -156,7 +157,7 @@ def _sortie_workload(graph: Graph, base: float, ret: np.ndarray, out: np.ndarray
         f = np.sort(sortie_flights(graph, T - d).ravel())[::-1][:R]
         return bool((np.cumsum(f) >= (base + legs[1:len(f) + 1]) * (1 - 1e-12)).any())
 
-    return _least(covers, 0.0, float(d.max()) + base + legs[-1] + 1.0)
+    return least(covers, 0.0, float(d.max()) + base + legs[-1] + 1.0)
 
 
 def _least_time(graph: Graph, work: float, d: np.ndarray) -> float:
@@ -165,18 +166,7 @@ def _least_time(graph: Graph, work: float, d: np.ndarray) -> float:
         return float(np.maximum(flight_budget(graph, T - d), 0.0).sum()) >= work * (1 - 1e-12)
 
     lo = (work + d.sum()) / len(d)  # the budget never exceeds T - d_k
-    return _least(covers, lo, max(lo, float(d.max())) + work + 1.0)
-
-
-def _least(covers, lo: float, hi: float) -> float:
-    """The least T in [lo, ...) at which the nondecreasing test ``covers`` holds: ``hi`` doubled
-    until it holds, then bisection to a relative 1e-12."""
-    while not covers(hi):
-        hi = 2.0 * hi
-    while hi - lo > 1e-12 * hi:
-        mid = 0.5 * (lo + hi)
-        lo, hi = (lo, mid) if covers(mid) else (mid, hi)
-    return hi
+    return least(covers, lo, max(lo, float(d.max())) + work + 1.0)
 
 
 def lower_bound(graph: Graph, prio=None) -> tuple[float, str]:

@@ -35,6 +35,7 @@ import math
 
 import numpy as np
 
+from cppmodel.bounds.bisection import least
 from cppmodel.graph import Graph
 from cppmodel.routing.sorties import sortie_flights
 
@@ -193,7 +194,7 @@ class CoverLP:
         h.addRow(0.0, float(n), n, np.arange(n, dtype=np.int32), np.ones(n))  # the count of sorties
         self.n = n
 
-    def least(self, N: int | None = None) -> float:
+    def least_flight(self, N: int | None = None) -> float:
         """W(N), or the least over every N (None); inf when no N sets cover the rows, 0 when HiGHS
         cannot tell (no claim). The optimum is lowered by 1e-7 of itself, HiGHS's feasibility tolerance."""
         lo, hi = (0.0, float(self.n)) if N is None else (float(N), float(N))
@@ -210,22 +211,6 @@ class CoverLP:
         """Each set's reduced cost at the last optimum solved (how far it is from paying its way)."""
         sol = self.h.getSolution()
         return np.asarray(sol.col_dual, dtype=float)
-
-
-def _least(covers, hi: float) -> float:
-    """The least T >= 0 at which the nondecreasing test ``covers`` holds (``hi`` doubled until it does;
-    inf if it never does)."""
-    for _ in range(200):
-        if covers(hi):
-            break
-        hi *= 2.0
-    else:
-        return math.inf
-    lo = 0.0
-    while hi - lo > 1e-12 * hi:
-        mid = 0.5 * (lo + hi)
-        lo, hi = (lo, mid) if covers(mid) else (mid, hi)
-    return hi
 
 
 def flyable_bound(graph: Graph, prio=None, listed=None) -> float:
@@ -248,21 +233,21 @@ def flyable_bound(graph: Graph, prio=None, listed=None) -> float:
     start = float(d.max()) + 1.0
 
     def by_swaps(need: float) -> float:  # (b): least T with sum_k max(0, T - d_k + s) >= need
-        return _least(lambda T: float(np.maximum(0.0, T - d + swap).sum()) >= need * (1 - 1e-12), start + need)
+        return least(lambda T: float(np.maximum(0.0, T - d + swap).sum()) >= need * (1 - 1e-12), 0.0, start + need)
 
     def by_sorties(N: int, need: float) -> float:  # (a): least T whose N largest sorties fly need
         def covers(T: float) -> bool:
             f = np.sort(sortie_flights(graph, T - d).ravel())[::-1]
             return float(f[:N].sum()) >= need * (1 - 1e-12)
-        return _least(covers, start + need)
+        return least(covers, 0.0, start + need)
 
     lp = CoverLP(sets, flights, R)
-    floor_w = lp.least()
+    floor_w = lp.least_flight()
     best = math.inf
     for N in range(math.ceil(R / max(len(s) for s in sets)), R + 1):
         if by_swaps(floor_w + swap * N) >= best:
             break  # (b) with the least flight of any N grows with N: no larger N does better
-        w = lp.least(N)
+        w = lp.least_flight(N)
         if math.isfinite(w):
             best = min(best, max(by_sorties(N, w), by_swaps(w + swap * N)))
     return best if math.isfinite(best) else 0.0
