@@ -6,9 +6,10 @@ what matters is which whole rows share a battery. :func:`set_partition` lists ev
 set one battery can fly with its least closed flight (:func:`cppmodel.bounds.flyable.flyable_sets`)
 and solves the exact model over them with HiGHS: binary ``x[k, S]`` (UAV k flies set S as
 one sortie), ``u[k]`` (UAV k is used, the used ones first), every row in one chosen set,
-and ``d_k + sum_S (f(S) + s) x[k, S] - s u[k] <= T``; minimise T. It is exact for one
-airspeed (the sets' flights are then every UAV's), so it runs only then, and without
-targets (whose order inside the first sortie the sets do not keep). HiGHS stops after
+and ``d_k + sum_S (f_k(S) + s) x[k, S] - s u[k] <= T``; minimise T. The sets are listed
+for the fastest UAV; a slower one's flights ``f_k`` are computed again (a set it cannot
+fly within the battery is closed to it). It is exact, so it runs without targets only
+(whose order inside the first sortie the sets do not keep). HiGHS stops after
 its root node (``nodes``; deterministic, no wall clock), and the plan is kept only where
 it is shorter. Above ``MAX_BINARIES``
 variables only the sets of least reduced cost in the LP of the flyable-set bound are
@@ -21,7 +22,7 @@ import time
 
 import numpy as np
 
-from cppmodel.bounds.flyable import CoverLP, flyable_sets
+from cppmodel.bounds.flyable import CoverLP, closed_flights, flyable_sets
 from cppmodel.graph import Graph
 from cppmodel.plans.plan import Plan, make_plan
 
@@ -59,6 +60,24 @@ def best_sequence(graph: Graph, k: int, rows) -> list[tuple[int, bool]]:
     return seq[::-1]
 
 
+def _flights(graph: Graph, sets, fastest: np.ndarray) -> np.ndarray:
+    """(M, n): each UAV's least closed flight over each set, inf above the battery (the fastest UAV's given)."""
+    out = np.empty((graph.uavs, len(sets)))
+    size = np.fromiter((len(s) for s in sets), dtype=np.int64, count=len(sets))
+    for k in range(graph.uavs):
+        c = graph.speed_class(k)
+        if c < k:
+            out[k] = out[c]
+        elif graph.airspeed[k] == graph.airspeed.max():
+            out[k] = fastest
+        else:
+            for q in np.unique(size).tolist():
+                at = np.flatnonzero(size == q)
+                out[k, at] = closed_flights(graph, k, np.asarray([sets[i] for i in at], dtype=np.int64))
+    lim = graph.max_flight_time_min
+    return np.where(out <= lim * (1 + 1e-9) + 1e-9, out, np.inf)
+
+
 def _choose(graph: Graph, sets, flights: np.ndarray, nodes: int) -> tuple[list[list[int]], bool] | None:
     """Per UAV, the indices of the sets it flies (the model of the module docstring), and whether the
     wall-clock safety net stopped HiGHS; None without a solution."""
@@ -71,7 +90,9 @@ def _choose(graph: Graph, sets, flights: np.ndarray, nodes: int) -> tuple[list[l
     R, M, n, swap = graph.n_rows, graph.uavs, len(sets), float(graph.battery_swap_min)
     inf = highspy.kHighsInf
     nx, T = M * n, M * n + M  # x[k, i] at k n + i, u[k] at nx + k, then T
-    h.addVars(T + 1, np.zeros(T + 1), np.concatenate([np.ones(T), [inf]]))
+    open_ = np.isfinite(flights).ravel()  # a set a UAV cannot fly is closed to it
+    h.addVars(T + 1, np.zeros(T + 1), np.concatenate([open_.astype(float), np.ones(M), [inf]]))
+    flights = np.where(np.isfinite(flights), flights, 0.0)
     h.changeColsCost(1, np.array([T], dtype=np.int32), np.array([1.0]))
     h.changeColsIntegrality(T, np.arange(T, dtype=np.int32), np.full(T, highspy.HighsVarType.kInteger))
     holders = [[] for _ in range(R)]
@@ -85,7 +106,7 @@ def _choose(graph: Graph, sets, flights: np.ndarray, nodes: int) -> tuple[list[l
         xs = np.arange(k * n, (k + 1) * n, dtype=np.int32)
         d = graph.delay(k + 1)  # d_k + sum (f + s) x - s u <= T
         h.addRow(-inf, -d, n + 2, np.concatenate([xs, [nx + k, T]]).astype(np.int32),
-                 np.concatenate([flights + swap, [-swap, -1.0]]))
+                 np.concatenate([flights[k] + swap, [-swap, -1.0]]))
         h.addRow(-inf, 0.0, n + 1, np.concatenate([xs, [nx + k]]).astype(np.int32),
                  np.concatenate([np.ones(n), [-float(R)]]))  # only a used UAV flies
         if k:  # the used UAVs come first (delays never fall along the order)
@@ -105,8 +126,7 @@ def set_partition(plan: Plan, graph: Graph, prio=None, nodes: int = 1) -> Plan:
 
     ``stats.sortie_sets_from_min`` is then the makespan before; the bound is kept.
     """
-    if (prio is not None or not graph.multi_sortie or not plan.has_routes or len(set(graph.airspeed.tolist())) > 1
-            or all(len(u.sorties) <= 1 for u in plan.uavs)):
+    if prio is not None or not graph.multi_sortie or not plan.has_routes or all(len(u.sorties) <= 1 for u in plan.uavs):
         return plan
     t0 = time.perf_counter()
     listed = flyable_sets(graph)
@@ -118,7 +138,7 @@ def set_partition(plan: Plan, graph: Graph, prio=None, nodes: int = 1) -> Plan:
         lp.least_flight()
         keep = np.sort(np.argsort(lp.reduced_costs(), kind="stable")[:MAX_BINARIES // graph.uavs])
         sets, flights = [sets[i] for i in keep], flights[keep]
-    found = _choose(graph, sets, flights, nodes)
+    found = _choose(graph, sets, _flights(graph, sets, flights), nodes)
     if found is None:
         return plan
     chosen, stopped = found

@@ -46,7 +46,7 @@ TOL = 1e-9
 _BATCH_ELEMENTS = 4_000_000  # dp entries per batch (32 MB)
 
 
-def _closed_flights(graph: Graph, k: int, sets: np.ndarray) -> np.ndarray:
+def closed_flights(graph: Graph, k: int, sets: np.ndarray) -> np.ndarray:
     """Least closed flight of UAV k through each row set (rows of ``sets``, each of size q): batched Held-Karp.
 
     ``dp(mask, j, f)``: from the launch point over the rows of ``mask``, ending by flying
@@ -126,7 +126,7 @@ def _listed(graph: Graph, max_sets: int, max_work: float):
         if work > max_work or len(sets) + rate * len(level) > 2 * MAX_SETS:
             return None  # over the cap, or twice over it if the last size's share flies: skip the Held-Karp
         per = max(1, _BATCH_ELEMENTS // ((1 << q) * q * 2))
-        f = np.concatenate([_closed_flights(graph, k, level[i:i + per]) for i in range(0, len(level), per)])
+        f = np.concatenate([closed_flights(graph, k, level[i:i + per]) for i in range(0, len(level), per)])
         keep = f <= cap
         rate = float(keep.mean())
         level, f = level[keep], f[keep]

@@ -629,7 +629,8 @@ def test_the_summary_lists_each_uavs_sorties_and_swaps(tmp_path):
 
 
 def _tight_battery(seed):
-    """3-7 rows on parallel lines, 1-3 UAVs of one airspeed, a battery of 1-1.6 farthest rows, 0-8 min swaps."""
+    """3-7 rows on parallel lines, 1-3 UAVs (up to 30 % faster along the launch order on one seed in
+    three), a battery of 1-1.6 farthest rows of UAV 1, 0-8 min swaps."""
     import numpy as np
 
     rng = np.random.default_rng(900 + seed)
@@ -638,6 +639,8 @@ def _tight_battery(seed):
             for i, (x, ln) in enumerate(zip(rng.uniform(0, 300, n), rng.uniform(400, 1500, n)))]
     g0 = graph_of(rows_instance(rows, uavs=m, operators=int(rng.integers(1, 3))))
     alone = max(g0.flight(0, [(r, False)]) for r in range(n))
+    if seed % 3 == 1:
+        g0 = replace(g0, airspeed=g0.airspeed[0] * np.linspace(1.0, 1.3, m))
     return replace(g0, max_flight_time_min=float(rng.uniform(1.0, 1.6)) * alone,
                    battery_swap_min=float(rng.uniform(0.0, 8.0)))
 
@@ -645,8 +648,8 @@ def _tight_battery(seed):
 @pytest.mark.parametrize("seed", range(16))
 def test_set_partition_finds_the_sortie_optimum(seed):
     """From the worst plan (UAV 1 flies every row in a sortie of its own), the set partition solved
-    to the end gives exact's optimum with sorties, passes the checker, and says what it replaced;
-    each of its sorties is flown in the best order and directions (brute force over the set)."""
+    to the end gives exact's optimum with sorties (mixed airspeeds too), passes the checker, and
+    says what it replaced."""
     from cppmodel.methods.exact import solve_exact
     from cppmodel.sortiesets import set_partition
 
@@ -678,20 +681,16 @@ def test_best_sequence_is_the_least_closed_flight():
     assert sorted(r for r, _ in seq) == rows and g.flight(0, seq) == pytest.approx(brute, rel=1e-12)
 
 
-def test_set_partition_leaves_targets_and_mixed_speeds_alone():
-    """With targets (their order inside a sortie) or two airspeeds (the sets' flights are the
-    fastest UAV's) the set partition is not exact, so the plan is returned as it came."""
-    import numpy as np
-
+def test_set_partition_leaves_targets_alone():
+    """With targets (their order inside a sortie, which the sets do not keep) the set partition
+    would not be exact, so the plan is returned as it came."""
     from cppmodel.plans.targets import PriorityRows
     from cppmodel.sortiesets import set_partition
 
-    g = _tight_battery(1)  # three UAVs
+    g = _tight_battery(0)
     worst = make_plan(g, [], sorties=[[[(r, False)] for r in range(g.n_rows)]], instance="t", method="fast")
     prio = PriorityRows(rows=(0,), reversed=(False,), counts=(1,), max_per_uav=None)
-    assert set_partition(worst, g, prio) is worst
-    two = replace(g, airspeed=g.airspeed[0] * np.linspace(1.0, 1.2, g.uavs))
-    assert g.uavs > 1 and set_partition(worst, two) is worst
+    assert set_partition(worst, g, prio) is worst and set_partition(worst, g) is not worst
 
 
 def test_set_partition_over_the_sets_of_least_reduced_cost(monkeypatch):
