@@ -95,7 +95,7 @@ def run(inst: Instance, method: str, cfg: Config | None = None, *, seed: int = 0
         plan = in_sorties(plan, graph, problem.prio, counted)
         if m.name in SORTIE_FLEET_METHODS and plan.has_routes:
             plan = sortie_fleet(plan, one_battery, problem, graph, cfg, budget, seed, counted)
-            plan = set_partition(plan, graph, problem.prio)
+            plan = set_partition(plan, graph, problem.prio, wall_s=budget.wall_s)
     plan = _checked(plan, m, graph, problem.prio)
     if sweep_s:
         plan = plan.with_(stats={**plan.stats, "sweep_seconds": round(sweep_s, 3)})

@@ -27,7 +27,7 @@ from cppmodel.graph import Graph
 from cppmodel.plans.plan import Plan, make_plan
 
 MAX_BINARIES = 6_000  # x[k, S] over the UAVs and the sets; above, the sets of least reduced cost
-SAFETY_S = 60.0  # HiGHS's wall-clock safety net (its root node takes a few seconds at 50 rows)
+SAFETY_S = 60.0  # HiGHS's wall-clock safety net without a time limit (its root node: a few seconds at 50 rows)
 
 
 def best_sequence(graph: Graph, k: int, rows) -> list[tuple[int, bool]]:
@@ -78,9 +78,10 @@ def _flights(graph: Graph, sets, fastest: np.ndarray) -> np.ndarray:
     return np.where(out <= lim * (1 + 1e-9) + 1e-9, out, np.inf)
 
 
-def _choose(graph: Graph, sets, flights: np.ndarray, nodes: int) -> tuple[list[list[int]], bool] | None:
-    """Per UAV, the indices of the sets it flies (the model of the module docstring), and whether the
-    wall-clock safety net stopped HiGHS; None without a solution."""
+def _choose(graph: Graph, sets, flights: np.ndarray, nodes: int, wall_s: float
+            ) -> tuple[list[list[int]], bool] | None:
+    """Per UAV, the indices of the sets it flies (the model of the module docstring), and whether
+    ``wall_s`` stopped HiGHS; None without a solution."""
     import highspy
     from pyomo.common.tee import capture_output
 
@@ -112,7 +113,7 @@ def _choose(graph: Graph, sets, flights: np.ndarray, nodes: int) -> tuple[list[l
         if k:  # the used UAVs come first (delays never fall along the order)
             h.addRow(0.0, inf, 2, np.array([nx + k - 1, nx + k], dtype=np.int32), np.array([1.0, -1.0]))
     h.setOptionValue("mip_max_nodes", int(nodes))
-    h.setOptionValue("time_limit", SAFETY_S)
+    h.setOptionValue("time_limit", float(wall_s))
     h.run()
     if h.getInfo().primal_solution_status != 2:  # kSolutionStatusFeasible
         return None
@@ -121,10 +122,12 @@ def _choose(graph: Graph, sets, flights: np.ndarray, nodes: int) -> tuple[list[l
         h.getModelStatus() == highspy.HighsModelStatus.kTimeLimit
 
 
-def set_partition(plan: Plan, graph: Graph, prio=None, nodes: int = 1) -> Plan:
+def set_partition(plan: Plan, graph: Graph, prio=None, nodes: int = 1, wall_s: float | None = None) -> Plan:
     """``plan``, or the plan of the set partition (module docstring) where that is shorter.
 
-    ``stats.sortie_sets_from_min`` is then the makespan before; the bound is kept.
+    ``stats.sortie_sets_from_min`` is then the makespan before; the bound is kept. HiGHS
+    stops after ``nodes`` nodes, or after ``wall_s`` seconds (the run's time limit;
+    ``SAFETY_S`` at most), which the plan's message then says.
     """
     if prio is not None or not graph.multi_sortie or not plan.has_routes or all(len(u.sorties) <= 1 for u in plan.uavs):
         return plan
@@ -138,7 +141,8 @@ def set_partition(plan: Plan, graph: Graph, prio=None, nodes: int = 1) -> Plan:
         lp.least_flight()
         keep = np.sort(np.argsort(lp.reduced_costs(), kind="stable")[:MAX_BINARIES // graph.uavs])
         sets, flights = [sets[i] for i in keep], flights[keep]
-    found = _choose(graph, sets, _flights(graph, sets, flights), nodes)
+    limit = SAFETY_S if wall_s is None else min(SAFETY_S, wall_s)
+    found = _choose(graph, sets, _flights(graph, sets, flights), nodes, limit)
     if found is None:
         return plan
     chosen, stopped = found
@@ -146,7 +150,7 @@ def set_partition(plan: Plan, graph: Graph, prio=None, nodes: int = 1) -> Plan:
     counts = ", ".join(f"UAV {k + 1}: {len(c)}" for k, c in enumerate(sorties) if len(c) > 1) or "one each"
     note = (f"flown in sorties ({counts}) chosen among the {len(sets)} row sets one battery flies (a set "
             f"partition; {plan.makespan_min:.2f} min before), {graph.battery_swap_min:g} min on the ground per "
-            "battery swap" + (f" (HiGHS stopped by its {SAFETY_S:g} s safety net)" if stopped else ""))
+            "battery swap" + (f" (HiGHS stopped by the {limit:g} s time limit)" if stopped else ""))
     kept = [part for part in plan.message.split("; ") if part and not part.startswith("flown in sorties (")]
     out = make_plan(graph, [], sorties=sorties, instance=plan.instance, method=plan.method, status="feasible",
                     bound_min=plan.bound_min, solve_seconds=plan.solve_seconds + time.perf_counter() - t0,

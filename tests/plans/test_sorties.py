@@ -712,3 +712,15 @@ def test_set_partition_over_the_sets_of_least_reduced_cost(monkeypatch):
             restricted += 1
             shorter += out.makespan_min < worst.makespan_min - 1e-9
     assert restricted >= 6 and shorter >= restricted - 2
+
+
+def test_set_partition_within_the_time_limit():
+    """With a time limit too short for HiGHS the set partition returns the plan it was given, or a
+    plan the checker passes whose message says that the limit stopped HiGHS."""
+    from cppmodel.sortiesets import set_partition
+
+    g = _tight_battery(6)
+    worst = make_plan(g, [], sorties=[[[(r, False)] for r in range(g.n_rows)]], instance="t", method="fast")
+    out = set_partition(worst, g, nodes=10**6, wall_s=1e-6)
+    assert out is worst or ("time limit" in out.message and plan_problems(out, g) == [])
+    assert set_partition(worst, g, nodes=10**6, wall_s=30.0).makespan_min < worst.makespan_min
