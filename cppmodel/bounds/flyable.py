@@ -17,12 +17,14 @@ in numpy over the candidates of one size.
 *The bound.* A plan with N sorties covers each row once with N flyable sets, so its
 flights add up to at least ``W(N) = min sum f(S) x_S`` over ``x >= 0`` with each row
 covered once and ``sum x_S = N`` (an LP, solved by HiGHS for each N that can matter).
-At makespan T, UAV k has ``T - d_k`` after its delay for flights and swaps, so (a) the
-N sorties fly at most the N largest entries of :func:`~cppmodel.routing.sorties.sortie_flights`
-over the fleet (as in :func:`cppmodel.bounds._sortie_workload`), and (b) flights plus
-one swap per sortie add up to at most ``sum_k max(0, T - d_k + s)`` (a used UAV lands
-once fewer than it takes off). T is proven only if some N meets both; the bound is the
-least such T (bisection). Targets first only restrict plans, so the bound ignores them.
+At makespan T, UAV k has ``T - d_k`` after its delay for flights and swaps: flying
+``n_k >= 1`` sorties of at most the battery's ``B`` each, it flies at most
+``cap_k(n_k) = min(n_k B, T - d_k - s (n_k - 1))`` (0 when unused). ``cap_k`` gains less
+with every further sortie, so the most that N sorties shared among the fleet can fly is
+the sum of the N largest gains over all UAVs (greedy). T is proven only if that reaches
+W(N) for some N; the bound is the least such T (bisection), N taken from the fewest sets
+that can cover the rows up to where even the least flight of any N plus N swaps no longer
+fits (which grows with N). Targets first only restrict plans, so the bound ignores them.
 
 The listing is capped (``MAX_SETS`` sets, ``MAX_WORK`` Held-Karp operations): with a
 battery that flies many rows the sets explode and the bound gives way (returns 0) to the
@@ -37,7 +39,6 @@ import numpy as np
 
 from cppmodel.bounds.bisection import least
 from cppmodel.graph import Graph
-from cppmodel.routing.sorties import sortie_flights
 
 MAX_SETS = 60_000
 MAX_CANDIDATES = 120_000  # sets of one size to try (the join's output, before Held-Karp)
@@ -232,13 +233,18 @@ def flyable_bound(graph: Graph, prio=None, listed=None) -> float:
     d = np.array([graph.delay(k + 1) for k in range(graph.uavs)])
     start = float(d.max()) + 1.0
 
-    def by_swaps(need: float) -> float:  # (b): least T with sum_k max(0, T - d_k + s) >= need
+    def by_swaps(need: float) -> float:  # least T with sum_k max(0, T - d_k + s) >= need (N sorties: need = W + s N)
         return least(lambda T: float(np.maximum(0.0, T - d + swap).sum()) >= need * (1 - 1e-12), 0.0, start + need)
 
-    def by_sorties(N: int, need: float) -> float:  # (a): least T whose N largest sorties fly need
+    lim = float(graph.max_flight_time_min)
+
+    def by_counts(N: int, need: float) -> float:  # least T at which N sorties shared among the UAVs fly need
+        n = np.arange(1, N + 1, dtype=float)[None, :]
+
         def covers(T: float) -> bool:
-            f = np.sort(sortie_flights(graph, T - d).ravel())[::-1]
-            return float(f[:N].sum()) >= need * (1 - 1e-12)
+            cap = np.minimum(n * lim, (T - d)[:, None] - swap * (n - 1))  # (M, N): UAV k flying n_k = 1..N
+            gain = np.diff(cap, axis=1, prepend=0.0).ravel()  # nonincreasing along each UAV
+            return float(np.sort(gain)[::-1][:N].sum()) >= need * (1 - 1e-12)
         return least(covers, 0.0, start + need)
 
     lp = CoverLP(sets, flights, R)
@@ -249,5 +255,5 @@ def flyable_bound(graph: Graph, prio=None, listed=None) -> float:
             break  # (b) with the least flight of any N grows with N: no larger N does better
         w = lp.least_flight(N)
         if math.isfinite(w):
-            best = min(best, max(by_sorties(N, w), by_swaps(w + swap * N)))
+            best = min(best, by_counts(N, w))
     return best if math.isfinite(best) else 0.0
