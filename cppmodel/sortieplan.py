@@ -93,6 +93,19 @@ def _resplit_in_sorties(graph: Graph, sorties: list, prio=None) -> list | None:
     return None if any(c is None for c in cuts) else cuts
 
 
+def sortie_counts(counts) -> str:
+    """The part of a plan's message that names its sorties: UAVs flying more than one, and how many."""
+    return f"{_COUNTS_HEAD}{', '.join(f'UAV {k + 1}: {c}' for k, c in enumerate(counts) if c > 1) or 'one each'})"
+
+
+def with_sortie_counts(message: str, part: str) -> str:
+    """``message`` whose part naming the sorties (:func:`sortie_counts`) is replaced by ``part``, put first."""
+    return "; ".join([part] + [p for p in message.split("; ") if p and not p.startswith(_COUNTS_HEAD)])
+
+
+_COUNTS_HEAD = "flown in sorties ("
+
+
 def in_sorties(plan: Plan, graph: Graph, prio=None, counted: tuple[float, str] | None = None) -> Plan:
     """A plan made without the flight limit, each UAV's rows cut into sorties that keep it.
 
@@ -105,8 +118,8 @@ def in_sorties(plan: Plan, graph: Graph, prio=None, counted: tuple[float, str] |
     (:func:`cppmodel.routing.sorties.sortie_flights`); such a plan is no longer proven
     optimal (``feasible``, gap from the better bound). The UAVs' shares are then cut again
     with the swaps counted, where that is shorter, each owner keeping its target rows first
-    (``stats.sortie_resplit_from_min``: the makespan before). ``counted``: the cheap bounds
-    on ``graph`` (:func:`cppmodel.bounds.lower_bound`) when the caller has them already.
+    (``stats.sortie_resplit_from_min``: the makespan before). ``counted``: the bound on
+    ``graph`` (:func:`cppmodel.bounds.lower_bound`) when the caller has it already.
     """
     from cppmodel.plans.plan import make_plan
     from cppmodel.routing.sorties import cut_sorties, hand_over
@@ -144,8 +157,7 @@ def in_sorties(plan: Plan, graph: Graph, prio=None, counted: tuple[float, str] |
     if bound is None or counted > bound:
         bound, stats["bound_from"] = counted, f"{name} with sorties"
     handed_note = f"rows {', '.join(map(str, moved))} handed to UAVs fast enough to fly them alone, " if moved else ""
-    note = (f"flown in sorties ({', '.join(f'UAV {k + 1}: {c}' for k, c in enumerate(n) if c > 1)}), {handed_note}"
-            f"{graph.battery_swap_min:g} min on the ground per battery swap; the bound "
+    note = (f"{sortie_counts(n)}, {handed_note}{graph.battery_swap_min:g} min on the ground per battery swap; the bound "
             + ("counts the sorties and swaps each UAV's flight needs" if stats.get("bound_from", "").endswith("sorties")
                else "is the one-battery problem's"))
     out = make_plan(graph, [], sorties=sorties, instance=plan.instance, method=plan.method, status="feasible",

@@ -25,6 +25,7 @@ import numpy as np
 from cppmodel.bounds.flyable import CoverLP, closed_flights, flyable_sets
 from cppmodel.graph import Graph
 from cppmodel.plans.plan import Plan, make_plan
+from cppmodel.sortieplan import sortie_counts, with_sortie_counts
 
 MAX_BINARIES = 6_000  # x[k, S] over the UAVs and the sets; above, the sets of least reduced cost
 SAFETY_S = 60.0  # HiGHS's wall-clock safety net without a time limit (its root node: a few seconds at 50 rows)
@@ -147,13 +148,11 @@ def set_partition(plan: Plan, graph: Graph, prio=None, nodes: int = 1, wall_s: f
         return plan
     chosen, stopped = found
     sorties = [[best_sequence(graph, k, sets[i]) for i in idx] for k, idx in enumerate(chosen)]
-    counts = ", ".join(f"UAV {k + 1}: {len(c)}" for k, c in enumerate(sorties) if len(c) > 1) or "one each"
-    note = (f"flown in sorties ({counts}) chosen among the {len(sets)} row sets one battery flies (a set "
-            f"partition; {plan.makespan_min:.2f} min before), {graph.battery_swap_min:g} min on the ground per "
+    note = (f"{sortie_counts([len(c) for c in sorties])} chosen among the {len(sets)} row sets one battery flies "
+            f"(a set partition; {plan.makespan_min:.2f} min before), {graph.battery_swap_min:g} min on the ground per "
             "battery swap" + (f" (HiGHS stopped by the {limit:g} s time limit)" if stopped else ""))
-    kept = [part for part in plan.message.split("; ") if part and not part.startswith("flown in sorties (")]
     out = make_plan(graph, [], sorties=sorties, instance=plan.instance, method=plan.method, status="feasible",
                     bound_min=plan.bound_min, solve_seconds=plan.solve_seconds + time.perf_counter() - t0,
-                    solver=plan.solver, message="; ".join([note] + kept),
+                    solver=plan.solver, message=with_sortie_counts(plan.message, note),
                     stats={**plan.stats, "sortie_sets_from_min": plan.makespan_min})
     return out if out.makespan_min < plan.makespan_min - 1e-9 else plan

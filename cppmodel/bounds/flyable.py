@@ -81,38 +81,28 @@ def _fastest(graph: Graph) -> int:
     return int(np.argmax(graph.airspeed))
 
 
-def flyable_sets(graph: Graph, max_sets: int | None = None, max_work: float | None = None
-                 ) -> tuple[list[tuple[int, ...]], np.ndarray] | None:
-    """Every row set one battery can fly (fastest UAV), with its least closed flight; None above the caps.
-
-    Parameters
-    ----------
-    graph : Graph
-        A graph with a flight limit.
-    max_sets, max_work : int, float, optional
-        Give up beyond this many sets, or this many Held-Karp element operations
-        (default ``MAX_SETS``, ``MAX_WORK``); also beyond ``MAX_CANDIDATES`` sets of one size to try.
+def flyable_sets(graph: Graph) -> tuple[list[tuple[int, ...]], np.ndarray] | None:
+    """Every row set one battery can fly (fastest UAV), with its least closed flight; None above the
+    caps (``MAX_SETS`` sets, ``MAX_WORK`` Held-Karp element operations, ``MAX_CANDIDATES`` sets of
+    one size to try).
 
     Returns
     -------
     (sets, flights) or None
         Sorted row tuples and their flights in minutes.
     """
-    lim = graph.max_flight_time_min
-    if lim is None:
+    if graph.max_flight_time_min is None:
         return None
-    key = (max_sets, max_work, MAX_SETS, MAX_WORK, MAX_CANDIDATES)
-    if _LAST[0] is graph and _LAST[1] == key:  # the bound and the set partition list the same graph's sets
-        return _LAST[2]
-    _LAST[:] = [graph, key, _listed(graph, MAX_SETS if max_sets is None else max_sets,
-                                    MAX_WORK if max_work is None else max_work)]
+    key = (MAX_SETS, MAX_WORK, MAX_CANDIDATES)
+    if _LAST[0] is not graph or _LAST[1] != key:  # the bound and the set partition list the same graph's sets
+        _LAST[:] = [graph, key, _listed(graph)]
     return _LAST[2]
 
 
-_LAST: list = [None, None, None]  # the last graph listed (graphs are frozen), its caps and its sets
+_LAST: list = [None, None, None]  # the last graph listed (graphs are frozen), the caps and its sets
 
 
-def _listed(graph: Graph, max_sets: int, max_work: float):
+def _listed(graph: Graph):
     """:func:`flyable_sets` without the cache."""
     lim = graph.max_flight_time_min
     k, cap = _fastest(graph), lim * (1 + TOL) + TOL
@@ -124,7 +114,7 @@ def _listed(graph: Graph, max_sets: int, max_work: float):
     while len(level):
         q = level.shape[1]
         work += len(level) * q * q * 4.0 * (1 << q)
-        if work > max_work or len(sets) + rate * len(level) > 2 * MAX_SETS:
+        if work > MAX_WORK or len(sets) + rate * len(level) > 2 * MAX_SETS:
             return None  # over the cap, or twice over it if the last size's share flies: skip the Held-Karp
         per = max(1, _BATCH_ELEMENTS // ((1 << q) * q * 2))
         f = np.concatenate([closed_flights(graph, k, level[i:i + per]) for i in range(0, len(level), per)])
@@ -133,7 +123,7 @@ def _listed(graph: Graph, max_sets: int, max_work: float):
         level, f = level[keep], f[keep]
         sets.extend(map(tuple, level.tolist()))
         flights.append(f)
-        if len(sets) > max_sets:
+        if len(sets) > MAX_SETS:
             return None
         level = _join(level, MAX_CANDIDATES)
         if level is None:
@@ -214,15 +204,14 @@ class CoverLP:
         return np.asarray(sol.col_dual, dtype=float)
 
 
-def flyable_bound(graph: Graph, prio=None, listed=None) -> float:
+def flyable_bound(graph: Graph, prio=None) -> float:
     """The flyable-set bound (module docstring); 0 without battery swaps or above the listing's caps.
 
-    ``listed`` may pass :func:`flyable_sets`' result when it is already known; ``prio`` is
-    accepted for the common signature and ignored (targets first only restricts plans).
+    ``prio`` is accepted for the common signature and ignored (targets first only restricts plans).
     """
     if not graph.multi_sortie or graph.n_rows == 0:
         return 0.0
-    listed = listed if listed is not None else flyable_sets(graph)
+    listed = flyable_sets(graph)
     if listed is None:
         return 0.0
     sets, flights = listed
