@@ -256,6 +256,65 @@ def test_flyable_sets_are_every_set_one_battery_flies(seed):
     assert dict(zip(sets, got.tolist())) == pytest.approx(want, rel=1e-6)
 
 
+def _prio(g: Graph, rng) -> PriorityRows:
+    """1-3 target rows of 1-2 targets, fixed entries, a cap per UAV on half the draws."""
+    t = int(rng.integers(1, min(3, g.n_rows) + 1))
+    rows = tuple(int(r) for r in rng.choice(g.n_rows, t, replace=False))
+    return PriorityRows(rows, tuple(bool(v) for v in rng.integers(0, 2, t)), tuple(int(c) for c in rng.integers(1, 3, t)),
+                        int(rng.integers(2, 5)) if rng.integers(0, 2) else None)
+
+
+@pytest.mark.parametrize("seed", range(0, 200, 25))
+def test_flyable_bound_with_targets_below_the_targets_first_optimum(seed):
+    """With targets first each set holding target rows is charged the flight that flies them first:
+    the bound stays at or below priority-exact's optimum with sorties on 25 seeded instances each,
+    and is above the bound without targets on some."""
+    from cppmodel.bounds.flyable import flyable_bound
+
+    checked = above = 0
+    for s in range(seed, seed + 25):
+        g = _battery(s)
+        prio = _prio(g, np.random.default_rng(77 + s))
+        best = solve_exact(g, prio=prio)
+        if not best.has_routes:
+            continue
+        checked += 1
+        b = flyable_bound(g, prio)
+        assert b <= best.makespan_min * (1 + 1e-9), f"above the targets-first optimum on instance {s}"
+        above += b > flyable_bound(g) + 1e-9
+    assert checked >= 20 and above >= 5
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_targets_first_flight_against_every_order(seed):
+    """targets_first against brute force: every order and direction of a set that flies its target
+    rows first, in priority order, from their fixed ends (rows not parallel, in wind on odd seeds);
+    a set over the cap per UAV (first two seeds) is inf, a set without targets keeps its flight."""
+    from cppmodel.bounds.flyable import closed_flights, targets_first
+
+    rng = np.random.default_rng(300 + seed)
+    g0 = graph_of(rows_instance(random_rows(rng, 5), uavs=1, launch=(300.0, -200.0)))
+    wind = (120.0, -60.0) if seed % 2 else (0.0, 0.0)
+    g = Graph(g0.points, g0.airspeed, g0.setup_time_min, g0.operators, None, wind)
+    prio = PriorityRows((3, 0), (True, False), (1, 2), 2 if seed < 2 else None)
+    sets = [S for n in range(1, 5) for S in itertools.combinations(range(5), n)]
+    free = np.concatenate([closed_flights(g, 0, np.asarray([S], dtype=np.int64)) for S in sets])
+    got = targets_first(g, 0, sets, free, prio)
+    for S, f, want_free in zip(sets, got, free):
+        mine = [r for r in prio.rows if r in S]
+        if not mine:
+            assert f == want_free
+            continue
+        if len(mine) == 2 and prio.max_per_uav == 2:  # three targets over a cap of two
+            assert f == math.inf
+            continue
+        fixed = [(r, prio.reversed[prio.rows.index(r)]) for r in mine]
+        rest = [r for r in S if r not in mine]
+        brute = min(g.flight(0, fixed + list(zip(p, d))) for p in itertools.permutations(rest)
+                    for d in itertools.product((False, True), repeat=len(rest)))
+        assert f == pytest.approx(brute, rel=1e-12) and f >= want_free - 1e-12
+
+
 def test_flyable_bound_counts_one_row_per_battery_by_hand(monkeypatch):
     """Four rows 3 km off, a battery that flies any one of them but no two: every sortie flies
     one row, so one UAV needs delay + every row's out and back + 3 swaps, which the bound finds

@@ -24,7 +24,9 @@ with every further sortie, so the most that N sorties shared among the fleet can
 the sum of the N largest gains over all UAVs (greedy). T is proven only if that reaches
 W(N) for some N; the bound is the least such T (bisection), N taken from the fewest sets
 that can cover the rows up to where even the least flight of any N plus N swaps no longer
-fits (which grows with N). Targets first only restrict plans, so the bound ignores them.
+fits (which grows with N). With targets, a set holding target rows is charged the flight
+that flies them first (:func:`targets_first`), which every targets-first sortie over it
+takes at least.
 
 The listing is capped (``MAX_SETS`` sets, ``MAX_WORK`` Held-Karp operations): with a
 battery that flies many rows the sets explode and the bound gives way (returns 0) to the
@@ -47,19 +49,21 @@ TOL = 1e-9
 _BATCH_ELEMENTS = 4_000_000  # dp entries per batch (32 MB)
 
 
-def closed_flights(graph: Graph, k: int, sets: np.ndarray) -> np.ndarray:
+def closed_flights(graph: Graph, k: int, sets: np.ndarray, start: np.ndarray | None = None) -> np.ndarray:
     """Least closed flight of UAV k through each row set (rows of ``sets``, each of size q): batched Held-Karp.
 
     ``dp(mask, j, f)``: from the launch point over the rows of ``mask``, ending by flying
     row j in direction f (0: start to end), stored as ``dp[mask][:, 2 j + f]``.
-    O(n q^2 2^q) elements in O(q 2^q) numpy steps.
+    O(n q^2 2^q) elements in O(q 2^q) numpy steps. ``start``: per set, the node the flight
+    starts from instead of the launch point (it still ends there).
     """
     n, q = sets.shape
     entry = 2 * sets[:, :, None] + 1 + np.array([0, 1])  # (n, q, 2) node entering each row, each way
     exit_ = 2 * sets[:, :, None] + 2 - np.array([0, 1])
     t = lambda i, j: graph.arc_time(k, i, j)  # noqa: E731
     fly = t(entry, exit_)
-    out = t(np.zeros_like(entry), entry) + fly
+    begin = np.zeros_like(entry) if start is None else np.broadcast_to(np.asarray(start)[:, None, None], entry.shape)
+    out = t(begin, entry) + fly
     home = t(exit_, np.zeros_like(exit_))
     if q == 1:
         return (out + home).min(axis=(1, 2))
@@ -74,6 +78,55 @@ def closed_flights(graph: Graph, k: int, sets: np.ndarray) -> np.ndarray:
             if mask >> j & 1:
                 dp[mask][:, 2 * j:2 * j + 2] = (dp[mask ^ (1 << j)][:, None, :] + hop[j]).min(axis=2) + fly[:, j]
     return (dp[-1] + home.reshape(n, 2 * q)).min(axis=1)
+
+
+def targets_first(graph: Graph, k: int, sets: list[tuple[int, ...]], flights: np.ndarray, prio) -> np.ndarray:
+    """``flights`` (UAV k's over ``sets``) with every set holding target rows charged as targets first fly it.
+
+    In a targets-first plan a UAV flies all its target rows before any other, in priority
+    order, each entered from its fixed end; so inside any one sortie its target rows come
+    first, in that order, and the sortie flies at least: launch point, those rows in turn,
+    then the set's other rows by Held-Karp from the last one's exit (``start``) back to the
+    launch point. A set holding more targets than ``max_per_uav`` is flown by no plan (inf).
+    Sets without targets keep their flights; without targets (``prio`` None) all do.
+    """
+    if prio is None:
+        return flights
+    rank = {r: i for i, r in enumerate(prio.rows)}
+    out = np.array(flights, dtype=float)
+    groups: dict[tuple, tuple[list[int], list[tuple[int, ...]]]] = {}  # (targets, others) -> sets, their others
+    for i, s in enumerate(sets):
+        mine = sorted(rank[r] for r in s if r in rank)
+        if not mine:
+            continue
+        if prio.max_per_uav is not None and sum(prio.counts[j] for j in mine) > prio.max_per_uav:
+            out[i] = np.inf
+            continue
+        rest = tuple(r for r in s if r not in rank)
+        at, others = groups.setdefault((tuple(mine), len(rest)), ([], []))
+        at.append(i)
+        others.append(rest)
+    t = lambda i, j: float(graph.arc_time(k, np.array(i), np.array(j)))  # noqa: E731
+    for (mine, q), (at, others) in groups.items():
+        head, node = 0.0, 0
+        for j in mine:
+            r = prio.rows[j]
+            a, b = (2 * r + 2, 2 * r + 1) if prio.reversed[j] else (2 * r + 1, 2 * r + 2)
+            head, node = head + t(node, a) + t(a, b), b
+        if q == 0:
+            out[at] = head + t(node, 0)
+        else:
+            out[at] = head + _batched(graph, k, np.asarray(others, dtype=np.int64), node)
+    return out
+
+
+def _batched(graph: Graph, k: int, level: np.ndarray, start: int | None = None) -> np.ndarray:
+    """:func:`closed_flights` over many sets of one size, in batches of ``_BATCH_ELEMENTS`` entries."""
+    n, q = level.shape
+    per = max(1, _BATCH_ELEMENTS // ((1 << q) * q * 2))
+    begin = None if start is None else np.full(n, start, dtype=np.int64)
+    return np.concatenate([closed_flights(graph, k, level[i:i + per], None if begin is None else begin[i:i + per])
+                           for i in range(0, n, per)])
 
 
 def _fastest(graph: Graph) -> int:
@@ -116,8 +169,7 @@ def _listed(graph: Graph):
         work += len(level) * q * q * 4.0 * (1 << q)
         if work > MAX_WORK or len(sets) + rate * len(level) > 2 * MAX_SETS:
             return None  # over the cap, or twice over it if the last size's share flies: skip the Held-Karp
-        per = max(1, _BATCH_ELEMENTS // ((1 << q) * q * 2))
-        f = np.concatenate([closed_flights(graph, k, level[i:i + per]) for i in range(0, len(level), per)])
+        f = _batched(graph, k, level)
         keep = f <= cap
         rate = float(keep.mean())
         level, f = level[keep], f[keep]
@@ -159,6 +211,16 @@ def _join(level: np.ndarray, most: int) -> np.ndarray | None:
         pos = np.minimum(np.searchsorted(known, sub), len(known) - 1)
         ok &= known[pos] == sub
     return cand[ok]
+
+
+def flyable_for(graph: Graph, prio, sets: list[tuple[int, ...]], flights: np.ndarray
+                ) -> tuple[list[tuple[int, ...]], np.ndarray]:
+    """The listed sets that one battery flies targets first, with the fastest UAV's flights (all without targets)."""
+    if prio is None:
+        return sets, flights
+    f = targets_first(graph, _fastest(graph), sets, flights, prio)
+    keep = f <= graph.max_flight_time_min * (1 + TOL) + TOL
+    return [s for s, kept in zip(sets, keep) if kept], f[keep]
 
 
 class CoverLP:
@@ -207,14 +269,15 @@ class CoverLP:
 def flyable_bound(graph: Graph, prio=None) -> float:
     """The flyable-set bound (module docstring); 0 without battery swaps or above the listing's caps.
 
-    ``prio`` is accepted for the common signature and ignored (targets first only restricts plans).
+    With targets (``prio``) a set holding target rows is charged its targets-first flight
+    (:func:`targets_first`), and dropped where that is over the battery.
     """
     if not graph.multi_sortie or graph.n_rows == 0:
         return 0.0
     listed = flyable_sets(graph)
     if listed is None:
         return 0.0
-    sets, flights = listed
+    sets, flights = flyable_for(graph, prio, *listed)
     flights = np.minimum(flights, graph.max_flight_time_min)  # within the tolerance above the limit: lower is safe
     R, swap = graph.n_rows, float(graph.battery_swap_min)
     if len({r for s in sets for r in s}) < R:
