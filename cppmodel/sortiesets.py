@@ -8,12 +8,14 @@ and solves the exact model over them with HiGHS: binary ``x[k, S]`` (UAV k flies
 one sortie), ``u[k]`` (UAV k is used, the used ones first), every row in one chosen set,
 and ``d_k + sum_S (f_k(S) + s) x[k, S] - s u[k] <= T``; minimise T. The sets are listed
 for the fastest UAV; a slower one's flights ``f_k`` are computed again (a set it cannot
-fly within the battery is closed to it). It is exact, so it runs without targets only
-(whose order inside the first sortie the sets do not keep). HiGHS stops after
+fly within the battery is closed to it). With targets a set holding target rows costs its
+targets-first flight (:func:`cppmodel.bounds.flyable.targets_first`: those rows first, in
+priority order), and each UAV flies at most one such set, its first sortie (a restriction:
+a plan whose owner needs two batteries for its targets is not among these). HiGHS stops after
 its root node (``nodes``; deterministic, no wall clock), and the plan is kept only where
-it is shorter. Above ``MAX_BINARIES``
-variables only the sets of least reduced cost in the LP of the flyable-set bound are
-offered (a restricted master: no longer exact, still a plan that the checker passes).
+it is shorter. Above ``MAX_BINARIES`` variables only the sets of least reduced cost in the
+LP of the flyable-set bound are offered, with the plan's own sorties (a restricted master:
+no longer exact, but it holds the plan wherever the sets list its sorties).
 """
 
 from __future__ import annotations
@@ -22,7 +24,7 @@ import time
 
 import numpy as np
 
-from cppmodel.bounds.flyable import CoverLP, closed_flights, flyable_sets
+from cppmodel.bounds.flyable import CoverLP, closed_flights, flyable_for, flyable_sets, targets_first
 from cppmodel.graph import Graph
 from cppmodel.plans.plan import Plan, make_plan
 from cppmodel.sortieplan import sortie_counts, with_sortie_counts
@@ -31,15 +33,18 @@ MAX_BINARIES = 6_000  # x[k, S] over the UAVs and the sets; above, the sets of l
 SAFETY_S = 60.0  # HiGHS's wall-clock safety net without a time limit (its root node: a few seconds at 50 rows)
 
 
-def best_sequence(graph: Graph, k: int, rows) -> list[tuple[int, bool]]:
-    """UAV k's (0-based) least closed flight over ``rows`` as ``(row, reversed)`` pairs (Held-Karp with parents)."""
+def best_sequence(graph: Graph, k: int, rows, start: int = 0) -> list[tuple[int, bool]]:
+    """UAV k's (0-based) least flight over ``rows`` from node ``start`` (the launch point) back to the
+    launch point, as ``(row, reversed)`` pairs (Held-Karp with parents)."""
     rows = list(rows)
     q = len(rows)
+    if not q:
+        return []
     node = [(2 * r + 1, 2 * r + 2) for r in rows]
     t = lambda i, j: float(graph.arc_time(k, np.array(i), np.array(j)))  # noqa: E731
     ends = [(node[j][f], node[j][1 - f]) for j in range(q) for f in (0, 1)]  # (entry, exit) of 2 j + f
     fly = [t(a, b) for a, b in ends]
-    cost = {(1 << (s // 2), s): t(0, ends[s][0]) + fly[s] for s in range(2 * q)}
+    cost = {(1 << (s // 2), s): t(start, ends[s][0]) + fly[s] for s in range(2 * q)}
     parent: dict = {}
     for mask in range(1, 1 << q):
         for s in range(2 * q):
@@ -61,8 +66,32 @@ def best_sequence(graph: Graph, k: int, rows) -> list[tuple[int, bool]]:
     return seq[::-1]
 
 
-def _flights(graph: Graph, sets, fastest: np.ndarray) -> np.ndarray:
-    """(M, n): each UAV's least closed flight over each set, inf above the battery (the fastest UAV's given)."""
+def _sortie_rows(graph: Graph, u) -> list[list[int]]:
+    """The rows of each sortie of a plan's UAV ``u`` (its route lands on the launch point between them)."""
+    out: list[list[int]] = [[]] if u.rows else []
+    rows, ends = iter(u.rows), 0
+    for p in u.route[1:-1]:
+        if np.hypot(p[0] - graph.points[0][0], p[1] - graph.points[0][1]) < 1e-6:
+            out.append([])
+            continue
+        ends += 1
+        if ends % 2:
+            out[-1].append(next(rows))
+    return out
+
+
+def _sortie(graph: Graph, k: int, rows, prio, rank: dict) -> list[tuple[int, bool]]:
+    """UAV k's sortie over ``rows``: its target rows first (priority order, fixed entries), then the
+    rest in the order of least flight (as :func:`cppmodel.bounds.flyable.targets_first` charges it)."""
+    mine = sorted(rank[r] for r in rows if r in rank)
+    head = [(prio.rows[j], bool(prio.reversed[j])) for j in mine]
+    start = 0 if not head else 2 * head[-1][0] + 1 + (not head[-1][1])  # the last target row's exit
+    return head + best_sequence(graph, k, [r for r in rows if r not in rank], start)
+
+
+def _flights(graph: Graph, sets, fastest: np.ndarray, prio=None) -> np.ndarray:
+    """(M, n): each UAV's least closed flight over each set (targets first with ``prio``), inf above the
+    battery (the fastest UAV's given)."""
     out = np.empty((graph.uavs, len(sets)))
     size = np.fromiter((len(s) for s in sets), dtype=np.int64, count=len(sets))
     for k in range(graph.uavs):
@@ -75,14 +104,16 @@ def _flights(graph: Graph, sets, fastest: np.ndarray) -> np.ndarray:
             for q in np.unique(size).tolist():
                 at = np.flatnonzero(size == q)
                 out[k, at] = closed_flights(graph, k, np.asarray([sets[i] for i in at], dtype=np.int64))
+            out[k] = targets_first(graph, k, sets, out[k], prio)
     lim = graph.max_flight_time_min
     return np.where(out <= lim * (1 + 1e-9) + 1e-9, out, np.inf)
 
 
-def _choose(graph: Graph, sets, flights: np.ndarray, nodes: int, wall_s: float
+def _choose(graph: Graph, sets, flights: np.ndarray, nodes: int, wall_s: float, heads: np.ndarray | None = None
             ) -> tuple[list[list[int]], bool] | None:
     """Per UAV, the indices of the sets it flies (the model of the module docstring), and whether
-    ``wall_s`` stopped HiGHS; None without a solution."""
+    ``wall_s`` stopped HiGHS; None without a solution. ``heads``: the sets holding target rows,
+    of which each UAV flies one at most."""
     import highspy
     from pyomo.common.tee import capture_output
 
@@ -111,6 +142,9 @@ def _choose(graph: Graph, sets, flights: np.ndarray, nodes: int, wall_s: float
                  np.concatenate([flights[k] + swap, [-swap, -1.0]]))
         h.addRow(-inf, 0.0, n + 1, np.concatenate([xs, [nx + k]]).astype(np.int32),
                  np.concatenate([np.ones(n), [-float(R)]]))  # only a used UAV flies
+        if heads is not None and heads.any():  # one sortie with targets at most
+            at = np.flatnonzero(heads)
+            h.addRow(-inf, 1.0, len(at), (k * n + at).astype(np.int32), np.ones(len(at)))
         if k:  # the used UAVs come first (delays never fall along the order)
             h.addRow(0.0, inf, 2, np.array([nx + k - 1, nx + k], dtype=np.int32), np.array([1.0, -1.0]))
     h.setOptionValue("mip_max_nodes", int(nodes))
@@ -130,24 +164,30 @@ def set_partition(plan: Plan, graph: Graph, prio=None, nodes: int = 1, wall_s: f
     stops after ``nodes`` nodes, or after ``wall_s`` seconds (the run's time limit;
     ``SAFETY_S`` at most), which the plan's message then says.
     """
-    if prio is not None or not graph.multi_sortie or not plan.has_routes or all(len(u.sorties) <= 1 for u in plan.uavs):
+    if not graph.multi_sortie or not plan.has_routes or all(len(u.sorties) <= 1 for u in plan.uavs):
         return plan
     t0 = time.perf_counter()
     listed = flyable_sets(graph)
     if listed is None:
         return plan
-    sets, flights = listed
-    if len(sets) * graph.uavs > MAX_BINARIES:  # the sets the LP finds most worth flying
+    sets, flights = flyable_for(graph, prio, *listed)
+    if len(sets) * graph.uavs > MAX_BINARIES:  # the sets the LP finds most worth flying, and the plan's
         lp = CoverLP(sets, flights, graph.n_rows)
         lp.least_flight()
-        keep = np.sort(np.argsort(lp.reduced_costs(), kind="stable")[:MAX_BINARIES // graph.uavs])
+        where = {st: i for i, st in enumerate(sets)}
+        own = [where.get(tuple(sorted(rows)), -1) for u in plan.uavs for rows in _sortie_rows(graph, u)]
+        keep = np.union1d(np.argsort(lp.reduced_costs(), kind="stable")[:MAX_BINARIES // graph.uavs],
+                          [i for i in own if i >= 0]).astype(np.int64)
         sets, flights = [sets[i] for i in keep], flights[keep]
     limit = SAFETY_S if wall_s is None else min(SAFETY_S, wall_s)
-    found = _choose(graph, sets, _flights(graph, sets, flights), nodes, limit)
+    rank = {r: i for i, r in enumerate(prio.rows)} if prio is not None else {}
+    heads = np.array([any(r in rank for r in st) for st in sets], dtype=bool)
+    found = _choose(graph, sets, _flights(graph, sets, flights, prio), nodes, limit, heads)
     if found is None:
         return plan
     chosen, stopped = found
-    sorties = [[best_sequence(graph, k, sets[i]) for i in idx] for k, idx in enumerate(chosen)]
+    sorties = [[_sortie(graph, k, sets[i], prio, rank) for i in sorted(idx, key=lambda i: not heads[i])]
+               for k, idx in enumerate(chosen)]
     note = (f"{sortie_counts([len(c) for c in sorties])} chosen among the {len(sets)} row sets one battery flies "
             f"(a set partition; {plan.makespan_min:.2f} min before), {graph.battery_swap_min:g} min on the ground per "
             "battery swap" + (f" (HiGHS stopped by the {limit:g} s time limit)" if stopped else ""))

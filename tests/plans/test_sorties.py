@@ -681,16 +681,38 @@ def test_best_sequence_is_the_least_closed_flight():
     assert sorted(r for r, _ in seq) == rows and g.flight(0, seq) == pytest.approx(brute, rel=1e-12)
 
 
-def test_set_partition_leaves_targets_alone():
-    """With targets (their order inside a sortie, which the sets do not keep) the set partition
-    would not be exact, so the plan is returned as it came."""
-    from cppmodel.plans.targets import PriorityRows
-    from cppmodel.sortiesets import set_partition
+@pytest.mark.parametrize("seed", range(16))
+def test_set_partition_with_targets_first(seed):
+    """With targets (1-3 target rows, fixed entries, a cap per UAV on odd seeds) the set partition
+    solved to the end, from the worst plan (UAV 1 flies its targets first, every row in a sortie of its
+    own), gives a plan the checker passes, targets first, never shorter than priority-exact's optimum
+    with sorties, and equal to it wherever that optimum's owners each fly their targets in one sortie
+    (the plans the partition holds)."""
+    import numpy as np
 
-    g = _tight_battery(0)
-    worst = make_plan(g, [], sorties=[[[(r, False)] for r in range(g.n_rows)]], instance="t", method="fast")
-    prio = PriorityRows(rows=(0,), reversed=(False,), counts=(1,), max_per_uav=None)
-    assert set_partition(worst, g, prio) is worst and set_partition(worst, g) is not worst
+    from cppmodel.methods.exact import solve_exact
+    from cppmodel.plans.targets import PriorityRows, targets_first_ok
+    from cppmodel.sortiesets import _sortie_rows, set_partition
+
+    g = _tight_battery(seed)
+    rng = np.random.default_rng(40 + seed)
+    t = int(rng.integers(1, min(3, g.n_rows) + 1))
+    chosen = [int(r) for r in rng.choice(g.n_rows, t, replace=False)]
+    counts = tuple(int(c) for c in rng.integers(1, 3, t))
+    prio = PriorityRows(tuple(chosen), tuple(bool(v) for v in rng.integers(0, 2, t)), counts,
+                        int(rng.integers(sum(counts), sum(counts) + 2)) if seed % 2 else None)
+    first = [[(r, v)] for r, v in zip(prio.rows, prio.reversed)]
+    worst = make_plan(g, [], sorties=[first + [[(r, False)] for r in range(g.n_rows) if r not in chosen]],
+                      instance="t", method="fast")
+    best = solve_exact(g, prio=prio)
+    if not best.has_routes:  # a target row no battery flies from its fixed end
+        return
+    out = set_partition(worst, g, prio, nodes=10**6)
+    assert plan_problems(out, g) == [] and not targets_first_ok(out, prio)
+    assert out.makespan_min >= best.makespan_min * (1 - 1e-9)
+    held = all(sum(any(r in chosen for r in rows) for rows in _sortie_rows(g, u)) <= 1 for u in best.uavs)
+    if held:
+        assert out.makespan_min == pytest.approx(best.makespan_min, rel=1e-9)
 
 
 def test_set_partition_over_the_sets_of_least_reduced_cost(monkeypatch):
