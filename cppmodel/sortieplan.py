@@ -35,40 +35,98 @@ def sortie_fleet(plan: Plan, one_battery: Plan, problem: Problem, graph: Graph, 
     The method planned as if one battery flew everything; the fleet of sorties makes
     ``fast`` weigh the flights out and home and the swaps of each sortie. Its plan, each
     UAV flying its sorties' rows in turn, is cut into sorties again by :func:`in_sorties`.
-    With targets each owner of ``plan`` flies its target rows first, as it did there
-    (``max_per_uav`` kept): in a sortie of their own, after which its fleet sorties launch
-    (:func:`in_sorties` may then join them). ``stats.sortie_fleet_min``: the other
-    candidate's makespan. ``counted``: as for :func:`in_sorties`.
-    """
-    from cppmodel.plans.plan import make_plan
-    from cppmodel.routing.sorties import join_sorties, sortie_fleet
+    With targets there are two candidates, the shorter kept:
 
+    * each owner of ``plan`` flies its target rows first, as it did there (``max_per_uav``
+      kept): in a sortie of their own, after which its fleet sorties launch
+      (:func:`in_sorties` may then join them);
+    * ``fast`` plans the fleet targets first, each sortie that owns targets flying them
+      first, and each UAV flies its sorties that own targets before the others: a UAV's
+      time does not depend on the order of its sorties. Where two of a UAV's sorties own
+      targets, all its target rows open its first sortie, in priority order
+      (:func:`_owned_first`).
+
+    ``stats.sortie_fleet_min``: the other candidate's makespan. ``counted``: as for
+    :func:`in_sorties`.
+    """
     if all(len(u.sorties) <= 1 for u in plan.uavs) or graph.n_rows > RESPLIT_MAX_ROWS:
         return plan
-    heads = _target_heads(plan.sequences(), problem.prio)
-    first = [graph.flight(k, hd) if hd else 0.0 for k, hd in enumerate(heads)]
-    if max(first) > graph.max_flight_time_min + 1e-9:
-        return plan  # an owner's targets alone need more than one battery: its first sortie flies more
-    ready = [graph.delay(k + 1) + (t + graph.battery_swap_min if t else 0.0) for k, t in enumerate(first)]
-    fleet, owners = sortie_fleet(graph, plan.makespan_min * SORTIE_FLEET_HORIZON, ready)
     fast = registry.get("fast")
     params = replace(registry.params_for(fast, cfg), swaps=SORTIE_FLEET_SWAPS)
-    found = fast.solve(replace(problem, graph=fleet, prio=None), params, budget, seed)
-    if not found.has_routes:
+    horizon = plan.makespan_min * SORTIE_FLEET_HORIZON
+    tried = [_heads_alone(plan, problem, graph, fast, params, budget, seed, horizon)]
+    if problem.prio is not None:
+        tried.append(_fleet_targets_first(problem, graph, fast, params, budget, seed, horizon))
+    others = [in_sorties(_as_plan(problem, plan, one_battery, seqs, secs), graph, problem.prio, counted)
+              for seqs, secs in tried if seqs is not None]
+    others = [o for o in others if o.has_routes]
+    if not others:
         return plan.with_(stats={**plan.stats, "sortie_fleet_min": None})
-    rest = join_sorties(owners, found.sequences(), graph.uavs)
-    targets = {r for hd in heads for r, _ in hd}
-    joined = make_plan(problem.graph, [hd + [x for x in seq if x[0] not in targets] for hd, seq in zip(heads, rest)],
-                       instance=plan.instance, method=plan.method, status=one_battery.status,
-                       bound_min=one_battery.bound_min, solve_seconds=one_battery.solve_seconds + found.solve_seconds,
-                       solver=one_battery.solver, message=one_battery.message, stats=one_battery.stats)
-    other = in_sorties(joined, graph, problem.prio, counted)
-    if not other.has_routes or other.makespan_min >= plan.makespan_min - 1e-9:
+    other = min(others, key=lambda o: o.makespan_min)
+    if other.makespan_min >= plan.makespan_min - 1e-9:
         return plan.with_(stats={**plan.stats, "sortie_fleet_min": other.makespan_min})
     return other.with_(stats={**other.stats, "sortie_fleet_min": other.makespan_min,
                               "sortie_fleet_from_min": plan.makespan_min},
                        message=f"{other.message}; each sortie planned as a UAV of its own "
                                f"({plan.makespan_min:.2f} min when one battery was planned)")
+
+
+def _as_plan(problem: Problem, plan: Plan, one_battery: Plan, seqs: list, seconds: float) -> Plan:
+    """The UAVs' sequences as a one-battery plan, with what ``one_battery`` says of itself."""
+    from cppmodel.plans.plan import make_plan
+
+    return make_plan(problem.graph, seqs, instance=plan.instance, method=plan.method, status=one_battery.status,
+                     bound_min=one_battery.bound_min, solve_seconds=one_battery.solve_seconds + seconds,
+                     solver=one_battery.solver, message=one_battery.message, stats=one_battery.stats)
+
+
+def _heads_alone(plan: Plan, problem: Problem, graph: Graph, fast, params, budget: Budget, seed: int,
+                 horizon: float) -> tuple[list | None, float]:
+    """Each UAV's sequence when ``plan``'s owners fly their target rows in a sortie of their own and
+    ``fast`` plans the fleet of sorties for the other rows (None: no plan, or a head over one battery)."""
+    from cppmodel.routing.sorties import join_sorties, sortie_fleet
+
+    heads = _target_heads(plan.sequences(), problem.prio)
+    first = [graph.flight(k, hd) if hd else 0.0 for k, hd in enumerate(heads)]
+    if max(first) > graph.max_flight_time_min + 1e-9:
+        return None, 0.0  # an owner's targets alone need more than one battery: its first sortie flies more
+    ready = [graph.delay(k + 1) + (t + graph.battery_swap_min if t else 0.0) for k, t in enumerate(first)]
+    fleet, owners = sortie_fleet(graph, horizon, ready)
+    found = fast.solve(replace(problem, graph=fleet, prio=None), params, budget, seed)
+    if not found.has_routes:
+        return None, found.solve_seconds
+    rest = join_sorties(owners, found.sequences(), graph.uavs)
+    targets = {r for hd in heads for r, _ in hd}
+    return [hd + [x for x in seq if x[0] not in targets] for hd, seq in zip(heads, rest)], found.solve_seconds
+
+
+def _fleet_targets_first(problem: Problem, graph: Graph, fast, params, budget: Budget, seed: int,
+                         horizon: float) -> tuple[list | None, float]:
+    """Each UAV's sequence when ``fast`` plans the fleet of sorties targets first (None: no plan, or
+    a UAV over ``max_per_uav``)."""
+    from cppmodel.routing.sorties import sortie_fleet
+
+    fleet, owners = sortie_fleet(graph, horizon)
+    found = fast.solve(replace(problem, graph=fleet), params, budget, seed)
+    if not found.has_routes:
+        return None, found.solve_seconds
+    per: list[list] = [[] for _ in range(graph.uavs)]
+    for j in sorted(range(len(owners)), key=lambda j: owners[j]):
+        per[owners[j][0]].append(found.sequences()[j])
+    seqs = [_owned_first(problem.prio, sorties) for sorties in per]
+    return (None if any(s is None for s in seqs) else seqs), found.solve_seconds
+
+
+def _owned_first(prio, sorties: list) -> list | None:
+    """One UAV's sorties end to end, those owning targets first, its target rows opening the first
+    in priority order (each sortie of a targets-first plan flies its own first); None over ``max_per_uav``."""
+    rank = {r: i for i, r in enumerate(prio.rows)}
+    flat = [x for s in sorted(sorties, key=lambda s: min((rank[r] for r, _ in s if r in rank), default=len(rank)))
+            for x in s]
+    mine = sorted((x for x in flat if x[0] in rank), key=lambda x: rank[x[0]])
+    if prio.max_per_uav is not None and sum(prio.counts[rank[r]] for r, _ in mine) > prio.max_per_uav:
+        return None
+    return mine + [x for x in flat if x[0] not in rank]
 
 
 def _target_heads(seqs: list, prio) -> list:

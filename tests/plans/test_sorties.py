@@ -562,6 +562,40 @@ def test_targets_first_with_the_fleet_of_sorties(monkeypatch):
     assert shorter >= 3
 
 
+def test_fleet_planned_targets_first_flies_the_owning_sorties_first(monkeypatch):
+    """The second candidate alone (fast plans the fleet of sorties targets first, each UAV flying its
+    sorties that own targets first): every plan passes the checker and targets first (the pipeline
+    raises otherwise), and it is the one kept on some of these."""
+    import cppmodel.sortieplan as sortieplan
+
+    kept = 0
+    for seed in range(6):
+        rows = _battery_instance(seed).rows
+        picks = [rows[i] for i in (0, len(rows) // 2, len(rows) - 1)]
+        inst = _battery_instance(seed, targets=[{"name": f"t{n}", "position": [(w.start[0] + w.end[0]) / 2,
+                                                                            w.start[1]], "priority": n + 1}
+                                                for n, w in enumerate(picks)])
+        with monkeypatch.context() as mp:
+            mp.setattr(sortieplan, "_heads_alone", lambda *a: (None, 0.0))
+            r = run(inst, "fast")
+        assert plan_problems(r.plan, r.graph) == []
+        kept += r.plan.stats.get("sortie_fleet_from_min") is not None
+    assert kept >= 2
+
+
+def test_owned_first_puts_every_target_row_first_in_priority_order():
+    """A UAV's sorties end to end: the sorties owning targets first (by their best priority), all its
+    target rows opening the first in priority order, the rest in their sorties' order; None over the cap."""
+    from cppmodel.plans.targets import PriorityRows
+    from cppmodel.sortieplan import _owned_first
+
+    prio = PriorityRows(rows=(7, 5, 9), reversed=(True, False, False), counts=(1, 2, 1), max_per_uav=3)
+    sorties = [[(3, False)], [(5, False), (1, True)], [(7, True), (2, False)]]
+    assert _owned_first(prio, sorties) == [(7, True), (5, False), (2, False), (1, True), (3, False)]
+    assert _owned_first(prio, [[(3, False)], [(2, True)]]) == [(3, False), (2, True)]
+    assert _owned_first(prio, [[(7, True)], [(5, False), (9, False)]]) is None  # 4 targets over a cap of 3
+
+
 MIXED_ROWS = [((80.936, 75.0), (849.168, 75.0)), ((4.958, 225.0), (1775.924, 225.0)),
               ((273.827, 375.0), (1527.963, 375.0)), ((218.849, 525.0), (1452.350, 525.0)),
               ((280.522, 675.0), (1779.024, 675.0))]
