@@ -104,16 +104,13 @@ def _fleet_targets_first(problem: Problem, graph: Graph, fast, params, budget: B
                          horizon: float) -> tuple[list | None, float]:
     """Each UAV's sequence when ``fast`` plans the fleet of sorties targets first (None: no plan, or
     a UAV over ``max_per_uav``)."""
-    from cppmodel.routing.sorties import sortie_fleet
+    from cppmodel.routing.sorties import fleet_sorties, sortie_fleet
 
     fleet, owners = sortie_fleet(graph, horizon)
     found = fast.solve(replace(problem, graph=fleet), params, budget, seed)
     if not found.has_routes:
         return None, found.solve_seconds
-    per: list[list] = [[] for _ in range(graph.uavs)]
-    for j in sorted(range(len(owners)), key=lambda j: owners[j]):
-        per[owners[j][0]].append(found.sequences()[j])
-    seqs = [_owned_first(problem.prio, sorties) for sorties in per]
+    seqs = [_owned_first(problem.prio, mine) for mine in fleet_sorties(owners, found.sequences(), graph.uavs)]
     return (None if any(s is None for s in seqs) else seqs), found.solve_seconds
 
 

@@ -68,16 +68,12 @@ def best_sequence(graph: Graph, k: int, rows, start: int = 0) -> list[tuple[int,
 
 def _sortie_rows(graph: Graph, u) -> list[list[int]]:
     """The rows of each sortie of a plan's UAV ``u`` (its route lands on the launch point between them)."""
-    out: list[list[int]] = [[]] if u.rows else []
-    rows, ends = iter(u.rows), 0
-    for p in u.route[1:-1]:
-        if np.hypot(p[0] - graph.points[0][0], p[1] - graph.points[0][1]) < 1e-6:
-            out.append([])
-            continue
-        ends += 1
-        if ends % 2:
-            out[-1].append(next(rows))
-    return out
+    from cppmodel.plans.checker import sorties_of
+
+    if not u.rows:
+        return []
+    rows = iter(u.rows)
+    return [[next(rows) for _ in range((len(pts) - 2) // 2)] for pts in sorties_of(list(u.route), graph.launch, 1e-6)]
 
 
 def _sortie(graph: Graph, k: int, rows, prio, rank: dict) -> list[tuple[int, bool]]:
@@ -85,7 +81,7 @@ def _sortie(graph: Graph, k: int, rows, prio, rank: dict) -> list[tuple[int, boo
     rest in the order of least flight (as :func:`cppmodel.bounds.flyable.targets_first` charges it)."""
     mine = sorted(rank[r] for r in rows if r in rank)
     head = [(prio.rows[j], bool(prio.reversed[j])) for j in mine]
-    start = 0 if not head else 2 * head[-1][0] + 1 + (not head[-1][1])  # the last target row's exit
+    start = 0 if not head else graph.row_nodes(head[-1][0])[0 if head[-1][1] else 1]  # the last target row's exit
     return head + best_sequence(graph, k, [r for r in rows if r not in rank], start)
 
 

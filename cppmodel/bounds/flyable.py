@@ -110,8 +110,7 @@ def targets_first(graph: Graph, k: int, sets: list[tuple[int, ...]], flights: np
     for (mine, q), (at, others) in groups.items():
         head, node = 0.0, 0
         for j in mine:
-            r = prio.rows[j]
-            a, b = (2 * r + 2, 2 * r + 1) if prio.reversed[j] else (2 * r + 1, 2 * r + 2)
+            a, b = graph.row_nodes(prio.rows[j])[::-1] if prio.reversed[j] else graph.row_nodes(prio.rows[j])
             head, node = head + t(node, a) + t(a, b), b
         if q == 0:
             out[at] = head + t(node, 0)

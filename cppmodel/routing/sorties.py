@@ -232,9 +232,14 @@ def sortie_fleet(graph: Graph, horizon: float, ready=None) -> tuple[Graph, list[
 
 def join_sorties(owners: list[tuple[int, int]], sequences: list[Seq], uavs: int) -> list[Seq]:
     """Each UAV's rows: its sorties' sequences of a :func:`sortie_fleet` plan, in sortie order."""
-    out: list[Seq] = [[] for _ in range(uavs)]
+    return [[x for seq in mine for x in seq] for mine in fleet_sorties(owners, sequences, uavs)]
+
+
+def fleet_sorties(owners: list[tuple[int, int]], sequences: list[Seq], uavs: int) -> list[list[Seq]]:
+    """Each UAV's sorties' sequences of a :func:`sortie_fleet` plan, in sortie order."""
+    out: list[list[Seq]] = [[] for _ in range(uavs)]
     for j in sorted(range(len(sequences)), key=lambda j: owners[j]):
-        out[owners[j][0]] += list(sequences[j])
+        out[owners[j][0]].append(list(sequences[j]))
     return out
 
 
