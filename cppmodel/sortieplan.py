@@ -43,7 +43,8 @@ def sortie_fleet(plan: Plan, one_battery: Plan, problem: Problem, graph: Graph, 
     * ``fast`` plans the fleet targets first, each sortie that owns targets flying them
       first, and each UAV flies its sorties that own targets before the others: a UAV's
       time does not depend on the order of its sorties. Where two of a UAV's sorties own
-      targets, all its target rows open its first sortie, in priority order
+      targets, one goes whole to a UAV that owns none (:func:`_one_owner_sortie_each`),
+      or else all its target rows open its first sortie, in priority order
       (:func:`_owned_first`).
 
     ``stats.sortie_fleet_min``: the other candidate's makespan. ``counted``: as for
@@ -110,8 +111,52 @@ def _fleet_targets_first(problem: Problem, graph: Graph, fast, params, budget: B
     found = fast.solve(replace(problem, graph=fleet), params, budget, seed)
     if not found.has_routes:
         return None, found.solve_seconds
-    seqs = [_owned_first(problem.prio, mine) for mine in fleet_sorties(owners, found.sequences(), graph.uavs)]
+    per = _one_owner_sortie_each(graph, problem.prio, fleet_sorties(owners, found.sequences(), graph.uavs))
+    seqs = [_owned_first(problem.prio, mine) for mine in per]
     return (None if any(s is None for s in seqs) else seqs), found.solve_seconds
+
+
+def _one_owner_sortie_each(graph: Graph, prio, per: list[list]) -> list[list]:
+    """The UAVs' sorties (``per``) with at most one sortie owning targets per UAV where that can be had.
+
+    A UAV flies its target rows before any other, so of its sorties only one can hold
+    target rows among others. A UAV's further owning sorties (the lowest priorities first)
+    go whole to a UAV that owns none and can fly them, in exchange for one of its sorties
+    or for nothing, whichever leaves the two UAVs' later time least (a UAV's time is its
+    delay, its flights and its swaps, whatever their order). What is left is merged by
+    :func:`_owned_first`.
+    """
+    rank = {r: i for i, r in enumerate(prio.rows)}
+    lim, swap = graph.max_flight_time_min, graph.battery_swap_min or 0.0
+    per = [list(mine) for mine in per]
+
+    def owns(seq) -> bool:
+        return any(r in rank for r, _ in seq)
+
+    def time(k: int, sorties: list) -> float:
+        return graph.delay(k + 1) + sum(graph.flight(k, q) for q in sorties) + swap * (len(sorties) - 1) \
+            if sorties else 0.0
+
+    def flies(k: int, seq) -> bool:
+        return seq is None or graph.flight(k, seq) <= lim + 1e-9
+
+    for k in range(graph.uavs):
+        while sum(map(owns, per[k])) > 1:
+            extra = max((q for q in per[k] if owns(q)), key=lambda q: min(rank[r] for r, _ in q if r in rank))
+            best = None
+            for j in range(graph.uavs):
+                if j == k or any(map(owns, per[j])) or not flies(j, extra):
+                    continue
+                for back in [None] + [q for q in per[j] if flies(k, q)]:
+                    mine = [q for q in per[k] if q is not extra] + ([back] if back is not None else [])
+                    theirs = [q for q in per[j] if q is not back] + [extra]
+                    score = max(time(k, mine), time(j, theirs))
+                    if best is None or score < best[0]:
+                        best = (score, j, mine, theirs)
+            if best is None:
+                break
+            per[k], per[best[1]] = best[2], best[3]
+    return per
 
 
 def _owned_first(prio, sorties: list) -> list | None:

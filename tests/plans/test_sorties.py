@@ -596,6 +596,34 @@ def test_owned_first_puts_every_target_row_first_in_priority_order():
     assert _owned_first(prio, [[(7, True)], [(5, False), (9, False)]]) is None  # 4 targets over a cap of 3
 
 
+@pytest.mark.parametrize("seed", [1, 5, 6, 7, 8, 11])  # 2-3 UAVs, 4 rows or more
+def test_a_uavs_second_owning_sortie_goes_whole_to_a_uav_that_owns_none(seed):
+    """UAV 1 holds targets in two sorties: the one of lower priority goes whole to another UAV that owns
+    none (for nothing or for one of its sorties, the least later time of the two, by brute force); no
+    row is lost, each UAV then owns targets in one sortie at most."""
+    from cppmodel.plans.targets import PriorityRows
+    from cppmodel.sortieplan import _one_owner_sortie_each
+
+    g = _tight_battery(seed)
+    R = g.n_rows
+    prio = PriorityRows(rows=(0, 1), reversed=(False, False), counts=(1, 1), max_per_uav=None)
+    per = [[[(0, False)], [(1, False)]] + [[(r, False)] for r in range(2, R, 2)],
+           [[(r, False)] for r in range(3, R, 2)]] + [[] for _ in range(g.uavs - 2)]
+
+    def time(k, sorties):
+        return g.delay(k + 1) + sum(g.flight(k, q) for q in sorties) + g.battery_swap_min * (len(sorties) - 1) \
+            if sorties else 0.0
+
+    out = _one_owner_sortie_each(g, prio, per)
+    assert sorted(x for mine in out for q in mine for x in q) == [(r, False) for r in range(R)]
+    assert all(sum(any(r in (0, 1) for r, _ in q) for q in mine) <= 1 for mine in out)
+    best = min(max(time(0, [q for q in per[0] if q != [(1, False)]] + ([b] if b else [])),
+                   time(j, [q for q in per[j] if q != b] + [[(1, False)]]))
+               for j in range(1, g.uavs) for b in [None] + per[j])
+    moved = [j for j in range(1, g.uavs) if [(1, False)] in out[j]]
+    assert len(moved) == 1 and max(time(0, out[0]), time(moved[0], out[moved[0]])) == pytest.approx(best, rel=1e-12)
+
+
 MIXED_ROWS = [((80.936, 75.0), (849.168, 75.0)), ((4.958, 225.0), (1775.924, 225.0)),
               ((273.827, 375.0), (1527.963, 375.0)), ((218.849, 525.0), (1452.350, 525.0)),
               ((280.522, 675.0), (1779.024, 675.0))]
