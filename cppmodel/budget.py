@@ -41,6 +41,15 @@ class Budget:
         """A clock running from now against this budget (``progress`` gets a line now and then)."""
         return Clock(self, progress)
 
+    def left(self, since: float) -> "Budget | None":
+        """What is left of this budget when it has been spent since ``since`` (a ``time.perf_counter()``
+        reading): the same iterations and the wall seconds not yet used; None when none are left,
+        this budget itself without a wall limit. How a run's later stages share one limit."""
+        if self.wall_s is None:
+            return self
+        rest = self.wall_s - (time.perf_counter() - since)
+        return Budget(rest, self.iterations) if rest > 0 else None
+
 
 class Clock:
     """Elapsed time against a :class:`Budget`; remembers whether the wall limit stopped the work."""

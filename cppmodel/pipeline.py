@@ -87,6 +87,7 @@ def run(inst: Instance, method: str, cfg: Config | None = None, *, seed: int = 0
     if why:  # the same answer from every method, before any work
         plan = no_plan(instance=inst.name, method=method, status="infeasible", message=why)
         return Run(inst, sweep, graph, plan, rule)
+    started = time.perf_counter()
     plan = m.solve(problem, params, budget, seed).with_(method=method)
     if plan.has_routes and (plan.bound_min is None or m.kind == "milp"):
         plan = with_proven_bound(plan, problem, cfg)
@@ -94,14 +95,28 @@ def run(inst: Instance, method: str, cfg: Config | None = None, *, seed: int = 0
         one_battery, counted = plan, lower_bound(graph, problem.prio)  # once, for both cuts into sorties
         plan = in_sorties(plan, graph, problem.prio, counted)
         if m.name in SORTIE_FLEET_METHODS and plan.has_routes:
-            plan = sortie_fleet(plan, one_battery, problem, graph, cfg, budget, seed, counted)
-            plan = set_partition(plan, graph, problem.prio, wall_s=budget.wall_s)
+            plan = _sortie_stages(plan, one_battery, problem, graph, cfg, budget, started, seed, counted)
     plan = _checked(plan, m, graph, problem.prio)
     if sweep_s:
         plan = plan.with_(stats={**plan.stats, "sweep_seconds": round(sweep_s, 3)})
     if plan.has_routes and inst.targets:
         plan = plan.with_(targets=target_reports(inst, sweep.rows, graph, plan, rule, sweep.footprint_m))
     return Run(inst, sweep, graph, plan, rule)
+
+
+def _sortie_stages(plan: Plan, one_battery: Plan, problem: Problem, graph: Graph, cfg: Config, budget: Budget,
+                   started: float, seed: int, counted) -> Plan:
+    """``fast``'s and ``auto``'s plan in sorties improved by the fleet of sorties and the set partition,
+    within what is left of the run's one time limit (``started``: when the method began); a stage
+    the limit leaves no time for is skipped, and the plan says so."""
+    skipped = "to plan each sortie as a UAV of its own or to choose among the row sets one battery flies"
+    rest = budget.left(started)
+    if rest is not None:
+        plan = sortie_fleet(plan, one_battery, problem, graph, cfg, rest, seed, counted)
+        skipped, rest = "to choose among the row sets one battery flies", budget.left(started)
+    if rest is not None:
+        return set_partition(plan, graph, problem.prio, wall_s=rest.wall_s)
+    return plan.with_(message=f"{plan.message}; the time limit of {budget.wall_s:g} s left no time {skipped}")
 
 
 def choose_rows(inst: Instance, progress=None, aside: str = "") -> tuple[Sweep, float]:

@@ -10,6 +10,7 @@ sortie as a UAV of its own and keeps that plan where it is shorter. Called by
 
 from __future__ import annotations
 
+import time
 from dataclasses import replace
 
 from cppmodel.budget import Budget
@@ -55,21 +56,25 @@ def sortie_fleet(plan: Plan, one_battery: Plan, problem: Problem, graph: Graph, 
     fast = registry.get("fast")
     params = replace(registry.params_for(fast, cfg), swaps=SORTIE_FLEET_SWAPS)
     horizon = plan.makespan_min * SORTIE_FLEET_HORIZON
+    started = time.perf_counter()
     tried = [_heads_alone(plan, problem, graph, fast, params, budget, seed, horizon)]
-    if problem.prio is not None:
-        tried.append(_fleet_targets_first(problem, graph, fast, params, budget, seed, horizon))
-    others = [in_sorties(_as_plan(problem, plan, one_battery, seqs, secs), graph, problem.prio, counted)
-              for seqs, secs in tried if seqs is not None]
-    others = [o for o in others if o.has_routes]
+    rest = budget.left(started)  # the second candidate shares the limit with the first
+    if problem.prio is not None and rest is not None:
+        tried.append(_fleet_targets_first(problem, graph, fast, params, rest, seed, horizon))
+    others = [(in_sorties(_as_plan(problem, plan, one_battery, seqs, found.solve_seconds), graph, problem.prio,
+                          counted), found) for seqs, found in tried if seqs is not None]
+    others = [(o, found) for o, found in others if o.has_routes]
     if not others:
         return plan.with_(stats={**plan.stats, "sortie_fleet_min": None})
-    other = min(others, key=lambda o: o.makespan_min)
+    other, found = min(others, key=lambda o_found: o_found[0].makespan_min)
     if other.makespan_min >= plan.makespan_min - 1e-9:
         return plan.with_(stats={**plan.stats, "sortie_fleet_min": other.makespan_min})
+    stopped = (" (the time limit stopped that search: the seed alone no longer fixes this plan)"
+               if found.stats.get("wall_limit_hit") else "")
     return other.with_(stats={**other.stats, "sortie_fleet_min": other.makespan_min,
                               "sortie_fleet_from_min": plan.makespan_min},
                        message=f"{other.message}; each sortie planned as a UAV of its own "
-                               f"({plan.makespan_min:.2f} min when one battery was planned)")
+                               f"({plan.makespan_min:.2f} min when one battery was planned){stopped}")
 
 
 def _as_plan(problem: Problem, plan: Plan, one_battery: Plan, seqs: list, seconds: float) -> Plan:
@@ -82,38 +87,39 @@ def _as_plan(problem: Problem, plan: Plan, one_battery: Plan, seqs: list, second
 
 
 def _heads_alone(plan: Plan, problem: Problem, graph: Graph, fast, params, budget: Budget, seed: int,
-                 horizon: float) -> tuple[list | None, float]:
+                 horizon: float) -> tuple[list | None, Plan]:
     """Each UAV's sequence when ``plan``'s owners fly their target rows in a sortie of their own and
-    ``fast`` plans the fleet of sorties for the other rows (None: no plan, or a head over one battery)."""
+    ``fast`` plans the fleet of sorties for the other rows (None: no plan, or a head over one battery),
+    and ``fast``'s plan for the fleet."""
     from cppmodel.routing.sorties import join_sorties, sortie_fleet
 
     heads = _target_heads(plan.sequences(), problem.prio)
     first = [graph.flight(k, hd) if hd else 0.0 for k, hd in enumerate(heads)]
     if max(first) > graph.max_flight_time_min + 1e-9:
-        return None, 0.0  # an owner's targets alone need more than one battery: its first sortie flies more
+        return None, plan  # an owner's targets alone need more than one battery: its first sortie flies more
     ready = [graph.delay(k + 1) + (t + graph.battery_swap_min if t else 0.0) for k, t in enumerate(first)]
     fleet, owners = sortie_fleet(graph, horizon, ready)
     found = fast.solve(replace(problem, graph=fleet, prio=None), params, budget, seed)
     if not found.has_routes:
-        return None, found.solve_seconds
+        return None, found
     rest = join_sorties(owners, found.sequences(), graph.uavs)
     targets = {r for hd in heads for r, _ in hd}
-    return [hd + [x for x in seq if x[0] not in targets] for hd, seq in zip(heads, rest)], found.solve_seconds
+    return [hd + [x for x in seq if x[0] not in targets] for hd, seq in zip(heads, rest)], found
 
 
 def _fleet_targets_first(problem: Problem, graph: Graph, fast, params, budget: Budget, seed: int,
-                         horizon: float) -> tuple[list | None, float]:
+                         horizon: float) -> tuple[list | None, Plan]:
     """Each UAV's sequence when ``fast`` plans the fleet of sorties targets first (None: no plan, or
-    a UAV over ``max_per_uav``)."""
+    a UAV over ``max_per_uav``), and ``fast``'s plan for the fleet."""
     from cppmodel.routing.sorties import fleet_sorties, sortie_fleet
 
     fleet, owners = sortie_fleet(graph, horizon)
     found = fast.solve(replace(problem, graph=fleet), params, budget, seed)
     if not found.has_routes:
-        return None, found.solve_seconds
+        return None, found
     per = _one_owner_sortie_each(graph, problem.prio, fleet_sorties(owners, found.sequences(), graph.uavs))
     seqs = [_owned_first(problem.prio, mine) for mine in per]
-    return (None if any(s is None for s in seqs) else seqs), found.solve_seconds
+    return (None if any(s is None for s in seqs) else seqs), found
 
 
 def _one_owner_sortie_each(graph: Graph, prio, per: list[list]) -> list[list]:

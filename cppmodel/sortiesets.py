@@ -157,7 +157,7 @@ def set_partition(plan: Plan, graph: Graph, prio=None, nodes: int = 1, wall_s: f
     """``plan``, or the plan of the set partition (module docstring) where that is shorter.
 
     ``stats.sortie_sets_from_min`` is then the makespan before; the bound is kept. HiGHS
-    stops after ``nodes`` nodes, or after ``wall_s`` seconds (the run's time limit;
+    stops after ``nodes`` nodes, or after ``wall_s`` seconds (what is left of the run's time limit;
     ``SAFETY_S`` at most), which the plan's message then says.
     """
     if not graph.multi_sortie or not plan.has_routes or all(len(u.sorties) <= 1 for u in plan.uavs):

@@ -56,3 +56,37 @@ def test_progress_lines_on_long_runs():
     inst = load_instance(HONGXIU).with_fleet(3, 2)
     run(inst, "aco", Config(), seed=1, budget=Budget(wall_s=2.5, iterations=100_000), progress=lines.append)
     assert lines and all(line.startswith("aco: iteration") for line in lines)
+
+
+def test_what_is_left_of_a_budget(monkeypatch):
+    """Budget.left: the wall seconds not yet spent (iterations kept), None once spent, the budget
+    itself without a wall limit."""
+    import cppmodel.budget as budget
+
+    monkeypatch.setattr(budget.time, "perf_counter", lambda: 100.0)
+    assert Budget(10.0, 7).left(96.5) == Budget(6.5, 7)
+    assert Budget(10.0).left(90.0) is None and Budget(10.0).left(80.0) is None
+    free = Budget(None, 5)
+    assert free.left(0.0) is free
+
+
+def test_sortie_stages_share_the_time_limit(monkeypatch):
+    """With battery swaps, fast's fleet of sorties and the set partition get what is left of the one
+    --time-limit: none left, the cut plan is returned (checked) and its message says what was skipped;
+    some left, the stage runs within it."""
+    import cppmodel.pipeline as pipeline
+    import cppmodel.sortieplan as sortieplan
+    from cppmodel.plans.checker import plan_problems
+    from plans.test_sorties import _battery_instance
+
+    inst = _battery_instance(3)
+    monkeypatch.setattr(Budget, "left", lambda self, since: None)
+    r = run(inst, "fast", time_limit_s=5.0)
+    assert plan_problems(r.plan, r.graph) == [] and "sortie_fleet_min" not in r.plan.stats
+    assert "the time limit of 5 s left no time to plan each sortie as a UAV of its own" in r.plan.message
+    monkeypatch.undo()
+    seen = []
+    real = sortieplan.sortie_fleet
+    monkeypatch.setattr(pipeline, "sortie_fleet", lambda *a: seen.append(a[5]) or real(*a))
+    run(inst, "fast", time_limit_s=30.0)
+    assert len(seen) == 1 and 0 < seen[0].wall_s < 30.0
