@@ -64,17 +64,19 @@ def sortie_fleet(plan: Plan, one_battery: Plan, problem: Problem, graph: Graph, 
     others = [(in_sorties(_as_plan(problem, plan, one_battery, seqs, found.solve_seconds), graph, problem.prio,
                           counted), found) for seqs, found in tried if seqs is not None]
     others = [(o, found) for o, found in others if o.has_routes]
+    late = ("; the time limit left no time to plan the fleet of sorties targets first"
+            if problem.prio is not None and rest is None else "")
     if not others:
-        return plan.with_(stats={**plan.stats, "sortie_fleet_min": None})
+        return plan.with_(stats={**plan.stats, "sortie_fleet_min": None}, message=plan.message + late)
     other, found = min(others, key=lambda o_found: o_found[0].makespan_min)
     if other.makespan_min >= plan.makespan_min - 1e-9:
-        return plan.with_(stats={**plan.stats, "sortie_fleet_min": other.makespan_min})
+        return plan.with_(stats={**plan.stats, "sortie_fleet_min": other.makespan_min}, message=plan.message + late)
     stopped = (" (the time limit stopped that search: the seed alone no longer fixes this plan)"
                if found.stats.get("wall_limit_hit") else "")
     return other.with_(stats={**other.stats, "sortie_fleet_min": other.makespan_min,
                               "sortie_fleet_from_min": plan.makespan_min},
                        message=f"{other.message}; each sortie planned as a UAV of its own "
-                               f"({plan.makespan_min:.2f} min when one battery was planned){stopped}")
+                               f"({plan.makespan_min:.2f} min when one battery was planned){stopped}{late}")
 
 
 def _as_plan(problem: Problem, plan: Plan, one_battery: Plan, seqs: list, seconds: float) -> Plan:

@@ -90,3 +90,21 @@ def test_sortie_stages_share_the_time_limit(monkeypatch):
     monkeypatch.setattr(pipeline, "sortie_fleet", lambda *a: seen.append(a[5]) or real(*a))
     run(inst, "fast", time_limit_s=30.0)
     assert len(seen) == 1 and 0 < seen[0].wall_s < 30.0
+
+
+def test_the_second_fleet_candidate_shares_the_limit_too(monkeypatch):
+    """With targets, the fleet planned targets first runs on what the first candidate left; when that
+    is nothing it is skipped and the plan says so."""
+    from cppmodel.plans.checker import plan_problems
+    from plans.test_sorties import _battery_instance
+
+    rows = _battery_instance(3).rows
+    inst = _battery_instance(3, targets=[{"name": "t", "position": [(rows[0].start[0] + rows[0].end[0]) / 2,
+                                                                      rows[0].start[1]], "priority": 1}])
+    calls = []
+    real = Budget.left
+    monkeypatch.setattr(Budget, "left", lambda self, since: None if calls.append(1) or len(calls) == 2
+                        else real(self, since))
+    r = run(inst, "fast", time_limit_s=30.0)
+    assert plan_problems(r.plan, r.graph) == [] and len(calls) >= 2
+    assert "the time limit left no time to plan the fleet of sorties targets first" in r.plan.message
