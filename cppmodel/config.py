@@ -18,6 +18,8 @@ A config is a TOML file; every key is optional (defaults below and in
     [limits]
     max_rows = 20000         # refuse, in milliseconds, an area that would give more rows
     max_dense_mb = 2048      # refuse a method whose R x R matrices would need more
+    flyable_sets = 60000     # battery swaps: the row sets one battery flies that are listed (else the
+                             # flyable-set bound and the set partition give way); more: tighter, slower
 
     [exact] / [milp] / [aco] / [gd] / ...   # one table per method: `cppmodel methods`
 
@@ -54,9 +56,10 @@ class Limits:
 
     max_rows: int = 20_000
     max_dense_mb: int = 2048
+    flyable_sets: int = 60_000  # cppmodel.bounds.flyable.MAX_SETS
 
     def __post_init__(self) -> None:
-        for name in ("max_rows", "max_dense_mb"):
+        for name in ("max_rows", "max_dense_mb", "flyable_sets"):
             if getattr(self, name) < 1:
                 raise ValueError(name, "must be at least 1")
 

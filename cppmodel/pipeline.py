@@ -92,7 +92,7 @@ def run(inst: Instance, method: str, cfg: Config | None = None, *, seed: int = 0
     if plan.has_routes and (plan.bound_min is None or m.kind == "milp"):
         plan = with_proven_bound(plan, problem, cfg)
     if sorties and plan.has_routes and not plan.stats.get("planned_sorties"):
-        one_battery, counted = plan, lower_bound(graph, problem.prio)  # once, for both cuts into sorties
+        one_battery, counted = plan, lower_bound(graph, problem.prio, cfg.limits.flyable_sets)  # once, for both cuts
         plan = in_sorties(plan, graph, problem.prio, counted)
         if m.name in SORTIE_FLEET_METHODS and plan.has_routes:
             plan = _sortie_stages(plan, one_battery, problem, graph, cfg, budget, started, seed, counted)
@@ -115,7 +115,7 @@ def _sortie_stages(plan: Plan, one_battery: Plan, problem: Problem, graph: Graph
         plan = sortie_fleet(plan, one_battery, problem, graph, cfg, rest, seed, counted)
         skipped, rest = "to choose among the row sets one battery flies", budget.left(started)
     if rest is not None:
-        return set_partition(plan, graph, problem.prio, wall_s=rest.wall_s)
+        return set_partition(plan, graph, problem.prio, wall_s=rest.wall_s, max_sets=cfg.limits.flyable_sets)
     return plan.with_(message=f"{plan.message}; the time limit of {budget.wall_s:g} s left no time {skipped}")
 
 
@@ -197,7 +197,7 @@ def with_proven_bound(plan: Plan, problem: Problem, cfg: Config) -> Plan:
         best = solve_exact(dp, prio=problem.prio, params=ex)
         if best.has_routes:
             found = best.makespan_min, best.method + (" with sorties" if best.stats.get("planned_sorties") else "")
-    bound, name = found or lower_bound(problem.graph, problem.prio)
+    bound, name = found or lower_bound(problem.graph, problem.prio, cfg.limits.flyable_sets)
     if plan.bound_min is not None:  # a solver's bound
         if plan.bound_min >= bound:
             return plan.with_(stats={**plan.stats, "bound_from": "solver"})

@@ -153,17 +153,19 @@ def _choose(graph: Graph, sets, flights: np.ndarray, nodes: int, wall_s: float, 
         h.getModelStatus() == highspy.HighsModelStatus.kTimeLimit
 
 
-def set_partition(plan: Plan, graph: Graph, prio=None, nodes: int = 1, wall_s: float | None = None) -> Plan:
+def set_partition(plan: Plan, graph: Graph, prio=None, nodes: int = 1, wall_s: float | None = None,
+                  max_sets: int | None = None) -> Plan:
     """``plan``, or the plan of the set partition (module docstring) where that is shorter.
 
     ``stats.sortie_sets_from_min`` is then the makespan before; the bound is kept. HiGHS
     stops after ``nodes`` nodes, or after ``wall_s`` seconds (what is left of the run's time limit;
-    ``SAFETY_S`` at most), which the plan's message then says.
+    ``SAFETY_S`` at most), which the plan's message then says. ``max_sets``: the listing's cap
+    (:func:`cppmodel.bounds.flyable.flyable_sets`).
     """
     if not graph.multi_sortie or not plan.has_routes or all(len(u.sorties) <= 1 for u in plan.uavs):
         return plan
     t0 = time.perf_counter()
-    listed = flyable_sets(graph)
+    listed = flyable_sets(graph, max_sets)
     if listed is None:
         return plan
     sets, flights = flyable_for(graph, prio, *listed)

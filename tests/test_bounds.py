@@ -332,6 +332,26 @@ def test_flyable_bound_counts_one_row_per_battery_by_hand(monkeypatch):
     assert solve_exact(g).makespan_min == pytest.approx(by_hand, rel=1e-9)
     assert lower_bound(g) == (pytest.approx(by_hand, rel=1e-6), "flyable sets")
     assert max(bound(g) for bound in BOUNDS.values()) < by_hand - 1.0
+    assert fl.flyable_sets(g, max_sets=2) is None and lower_bound(g, None, 2)[1] != "flyable sets"
+    assert fl.flyable_bound(g, None, 1_000_000) == pytest.approx(by_hand, rel=1e-6)  # a larger cap: the same sets
     monkeypatch.setattr(fl, "MAX_SETS", 2)
     assert fl.flyable_sets(g) is None and fl.flyable_bound(g) == 0.0
     assert lower_bound(g)[1] != "flyable sets"
+
+
+def test_the_listing_cap_is_a_config_key(tmp_path):
+    """[limits] flyable_sets reaches the pipeline's bound (a cap of 2 sets: the flyable-set bound gives
+    way); 0 is refused in one sentence naming the key."""
+    from cppmodel.errors import InputError
+    from cppmodel.methods.registry import load_config
+    from cppmodel.pipeline import run
+
+    rows = [((0.0, 3000.0 + 150 * i), (1500.0, 3000.0 + 150 * i)) for i in range(18)]  # beyond the DP
+    inst = rows_instance(rows, uavs=3, max_flight=18.0)
+    inst = dataclasses.replace(inst, fleet=dataclasses.replace(inst.fleet, battery_swap_min=3.0))
+    assert run(inst, "fast").plan.stats["bound_from"].startswith("flyable sets")
+    (tmp_path / "c.toml").write_text("[limits]\nflyable_sets = 2\n")
+    assert not run(inst, "fast", load_config(tmp_path / "c.toml")).plan.stats["bound_from"].startswith("flyable")
+    (tmp_path / "bad.toml").write_text("[limits]\nflyable_sets = 0\n")
+    with pytest.raises(InputError, match="flyable_sets"):
+        load_config(tmp_path / "bad.toml")

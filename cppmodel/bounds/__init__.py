@@ -169,7 +169,7 @@ def _least_time(graph: Graph, work: float, d: np.ndarray) -> float:
     return least(covers, lo, max(lo, float(d.max())) + work + 1.0)
 
 
-def lower_bound(graph: Graph, prio=None) -> tuple[float, str]:
+def lower_bound(graph: Graph, prio=None, flyable_sets: int | None = None) -> tuple[float, str]:
     """The best proven lower bound on the optimal makespan, and which argument gives it.
 
     Parameters
@@ -178,6 +178,8 @@ def lower_bound(graph: Graph, prio=None) -> tuple[float, str]:
         The turning-point graph (fleet, delays, wind, flight limit).
     prio : PriorityRows, optional
         Targets first: fixes target rows' directions and the fewest UAVs that can own them.
+    flyable_sets : int, optional
+        The flyable-set bound's listing cap (``[limits] flyable_sets``; default 60,000).
 
     Returns
     -------
@@ -190,6 +192,6 @@ def lower_bound(graph: Graph, prio=None) -> tuple[float, str]:
     found = {"out-and-back": out_and_back(graph, prio), "workload": workload(graph, prio),
              "reach": reach(graph, prio)}
     if graph.multi_sortie:
-        found["flyable sets"] = flyable_bound(graph, prio)
+        found["flyable sets"] = flyable_bound(graph, prio, flyable_sets)
     name = max(found, key=lambda k: (found[k], k))
     return found[name], name

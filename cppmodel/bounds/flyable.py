@@ -42,7 +42,7 @@ import numpy as np
 from cppmodel.bounds.bisection import least
 from cppmodel.graph import Graph
 
-MAX_SETS = 60_000
+MAX_SETS = 60_000  # the default of [limits] flyable_sets; the two caps below grow with it
 MAX_CANDIDATES = 120_000  # sets of one size to try (the join's output, before Held-Karp)
 MAX_WORK = 4e8  # Held-Karp element operations over all candidate sets
 TOL = 1e-9
@@ -133,10 +133,10 @@ def _fastest(graph: Graph) -> int:
     return int(np.argmax(graph.airspeed))
 
 
-def flyable_sets(graph: Graph) -> tuple[list[tuple[int, ...]], np.ndarray] | None:
+def flyable_sets(graph: Graph, max_sets: int | None = None) -> tuple[list[tuple[int, ...]], np.ndarray] | None:
     """Every row set one battery can fly (fastest UAV), with its least closed flight; None above the
-    caps (``MAX_SETS`` sets, ``MAX_WORK`` Held-Karp element operations, ``MAX_CANDIDATES`` sets of
-    one size to try).
+    caps (``max_sets`` sets, default ``MAX_SETS``; ``MAX_WORK`` Held-Karp element operations and
+    ``MAX_CANDIDATES`` sets of one size to try, both scaled by ``max_sets / MAX_SETS``).
 
     Returns
     -------
@@ -145,16 +145,17 @@ def flyable_sets(graph: Graph) -> tuple[list[tuple[int, ...]], np.ndarray] | Non
     """
     if graph.max_flight_time_min is None:
         return None
-    key = (MAX_SETS, MAX_WORK, MAX_CANDIDATES)
+    scale = 1.0 if max_sets is None else max_sets / MAX_SETS
+    key = (MAX_SETS * scale, MAX_WORK * scale, MAX_CANDIDATES * scale)
     if _LAST[0] is not graph or _LAST[1] != key:  # the bound and the set partition list the same graph's sets
-        _LAST[:] = [graph, key, _listed(graph)]
+        _LAST[:] = [graph, key, _listed(graph, *key)]
     return _LAST[2]
 
 
 _LAST: list = [None, None, None]  # the last graph listed (graphs are frozen), the caps and its sets
 
 
-def _listed(graph: Graph):
+def _listed(graph: Graph, max_sets: float, max_work: float, max_candidates: float):
     """:func:`flyable_sets` without the cache."""
     lim = graph.max_flight_time_min
     k, cap = _fastest(graph), lim * (1 + TOL) + TOL
@@ -166,7 +167,7 @@ def _listed(graph: Graph):
     while len(level):
         q = level.shape[1]
         work += len(level) * q * q * 4.0 * (1 << q)
-        if work > MAX_WORK or len(sets) + rate * len(level) > 2 * MAX_SETS:
+        if work > max_work or len(sets) + rate * len(level) > 2 * max_sets:
             return None  # over the cap, or twice over it if the last size's share flies: skip the Held-Karp
         f = _batched(graph, k, level)
         keep = f <= cap
@@ -174,9 +175,9 @@ def _listed(graph: Graph):
         level, f = level[keep], f[keep]
         sets.extend(map(tuple, level.tolist()))
         flights.append(f)
-        if len(sets) > MAX_SETS:
+        if len(sets) > max_sets:
             return None
-        level = _join(level, MAX_CANDIDATES)
+        level = _join(level, int(max_candidates))
         if level is None:
             return None
     return sets, np.concatenate(flights) if flights else np.zeros(0)
@@ -265,15 +266,16 @@ class CoverLP:
         return np.asarray(sol.col_dual, dtype=float)
 
 
-def flyable_bound(graph: Graph, prio=None) -> float:
-    """The flyable-set bound (module docstring); 0 without battery swaps or above the listing's caps.
+def flyable_bound(graph: Graph, prio=None, max_sets: int | None = None) -> float:
+    """The flyable-set bound (module docstring); 0 without battery swaps or above the listing's caps
+    (``max_sets``: :func:`flyable_sets`).
 
     With targets (``prio``) a set holding target rows is charged its targets-first flight
     (:func:`targets_first`), and dropped where that is over the battery.
     """
     if not graph.multi_sortie or graph.n_rows == 0:
         return 0.0
-    listed = flyable_sets(graph)
+    listed = flyable_sets(graph, max_sets)
     if listed is None:
         return 0.0
     sets, flights = flyable_for(graph, prio, *listed)

@@ -51,6 +51,9 @@ def test_default_config_holds_every_parameter_with_its_default():
         for f in fields(m.params):
             assert f.name in table, (m.section, f.name)
             assert table[f.name] == f.default, (m.section, f.name)
+    from cppmodel.config import Limits
+
+    assert data["limits"] == {f.name: f.default for f in fields(Limits)}  # and the [limits] table
     registry.load_config(ROOT / "configs" / "default.toml")  # and it loads
 
 
