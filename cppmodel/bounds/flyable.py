@@ -28,9 +28,10 @@ fits (which grows with N). With targets, a set holding target rows is charged th
 that flies them first (:func:`targets_first`), which every targets-first sortie over it
 takes at least.
 
-The listing is capped (``MAX_SETS`` sets, ``MAX_WORK`` Held-Karp operations): with a
-battery that flies many rows the sets explode and the bound gives way (returns 0) to the
-cheap ones, which are then close anyway.
+The listing is capped (``MAX_SETS`` sets, ``MAX_WORK`` Held-Karp operations, both scaled
+by ``[limits] flyable_sets``): with a battery that flies many rows the sets explode and the
+bound gives way (returns 0) to the cheap ones, which can then be far below (17.8 % on one
+benchmark area that 278,478 sets bring to 3.9 %, in 47 s: the README).
 """
 
 from __future__ import annotations
