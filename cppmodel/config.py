@@ -56,7 +56,7 @@ class Limits:
 
     max_rows: int = 20_000
     max_dense_mb: int = 2048
-    flyable_sets: int = 60_000  # cppmodel.bounds.flyable.MAX_SETS
+    flyable_sets: int = 60_000  # cppmodel.bounds.flysets.MAX_SETS
 
     def __post_init__(self) -> None:
         for name in ("max_rows", "max_dense_mb", "flyable_sets"):

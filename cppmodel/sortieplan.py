@@ -89,16 +89,16 @@ def _as_plan(problem: Problem, plan: Plan, one_battery: Plan, seqs: list, second
 
 
 def _heads_alone(plan: Plan, problem: Problem, graph: Graph, fast, params, budget: Budget, seed: int,
-                 horizon: float) -> tuple[list | None, Plan]:
+                 horizon: float) -> tuple[list | None, Plan | None]:
     """Each UAV's sequence when ``plan``'s owners fly their target rows in a sortie of their own and
     ``fast`` plans the fleet of sorties for the other rows (None: no plan, or a head over one battery),
-    and ``fast``'s plan for the fleet."""
+    and ``fast``'s plan for the fleet (None where it did not run)."""
     from cppmodel.routing.sorties import join_sorties, sortie_fleet
 
     heads = _target_heads(plan.sequences(), problem.prio)
     first = [graph.flight(k, hd) if hd else 0.0 for k, hd in enumerate(heads)]
     if max(first) > graph.max_flight_time_min + 1e-9:
-        return None, plan  # an owner's targets alone need more than one battery: its first sortie flies more
+        return None, None  # an owner's targets alone need more than one battery: its first sortie flies more
     ready = [graph.delay(k + 1) + (t + graph.battery_swap_min if t else 0.0) for k, t in enumerate(first)]
     fleet, owners = sortie_fleet(graph, horizon, ready)
     found = fast.solve(replace(problem, graph=fleet, prio=None), params, budget, seed)

@@ -3,13 +3,13 @@
 A search that plans one battery per UAV and cuts it into sorties (:mod:`cppmodel.sortieplan`),
 or plans a fleet of sorties, still chooses rows by neighbourhood; with a tight battery
 what matters is which whole rows share a battery. :func:`set_partition` lists every row
-set one battery can fly with its least closed flight (:func:`cppmodel.bounds.flyable.flyable_sets`)
+set one battery can fly with its least closed flight (:func:`cppmodel.bounds.flysets.flyable_sets`)
 and solves the exact model over them with HiGHS: binary ``x[k, S]`` (UAV k flies set S as
 one sortie), ``u[k]`` (UAV k is used, the used ones first), every row in one chosen set,
 and ``d_k + sum_S (f_k(S) + s) x[k, S] - s u[k] <= T``; minimise T. The sets are listed
 for the fastest UAV; a slower one's flights ``f_k`` are computed again (a set it cannot
 fly within the battery is closed to it). With targets a set holding target rows costs its
-targets-first flight (:func:`cppmodel.bounds.flyable.targets_first`: those rows first, in
+targets-first flight (:func:`cppmodel.bounds.flysets.targets_first`: those rows first, in
 priority order), and each UAV flies at most one such set, its first sortie (a restriction:
 a plan whose owner needs two batteries for its targets is not among these). HiGHS stops after
 its root node (``nodes``; deterministic, no wall clock), and the plan is kept only where
@@ -24,7 +24,8 @@ import time
 
 import numpy as np
 
-from cppmodel.bounds.flyable import CoverLP, closed_flights, flyable_for, flyable_sets, targets_first
+from cppmodel.bounds.flyable import CoverLP
+from cppmodel.bounds.flysets import closed_flights, flyable_sets, targets_first
 from cppmodel.graph import Graph
 from cppmodel.plans.plan import Plan, make_plan
 from cppmodel.sortieplan import sortie_counts, with_sortie_counts
@@ -78,7 +79,7 @@ def _sortie_rows(graph: Graph, u) -> list[list[int]]:
 
 def _sortie(graph: Graph, k: int, rows, prio, rank: dict) -> list[tuple[int, bool]]:
     """UAV k's sortie over ``rows``: its target rows first (priority order, fixed entries), then the
-    rest in the order of least flight (as :func:`cppmodel.bounds.flyable.targets_first` charges it)."""
+    rest in the order of least flight (as :func:`cppmodel.bounds.flysets.targets_first` charges it)."""
     mine = sorted(rank[r] for r in rows if r in rank)
     head = [(prio.rows[j], bool(prio.reversed[j])) for j in mine]
     start = 0 if not head else graph.row_nodes(head[-1][0])[0 if head[-1][1] else 1]  # the last target row's exit
@@ -160,15 +161,15 @@ def set_partition(plan: Plan, graph: Graph, prio=None, nodes: int = 1, wall_s: f
     ``stats.sortie_sets_from_min`` is then the makespan before; the bound is kept. HiGHS
     stops after ``nodes`` nodes, or after ``wall_s`` seconds (what is left of the run's time limit;
     ``SAFETY_S`` at most), which the plan's message then says. ``max_sets``: the listing's cap
-    (:func:`cppmodel.bounds.flyable.flyable_sets`).
+    (:func:`cppmodel.bounds.flysets.flyable_sets`).
     """
     if not graph.multi_sortie or not plan.has_routes or all(len(u.sorties) <= 1 for u in plan.uavs):
         return plan
     t0 = time.perf_counter()
-    listed = flyable_sets(graph, max_sets)
+    listed = flyable_sets(graph, prio, max_sets)
     if listed is None:
         return plan
-    sets, flights = flyable_for(graph, prio, *listed)
+    sets, flights = listed
     if len(sets) * graph.uavs > MAX_BINARIES:  # the sets the LP finds most worth flying, and the plan's
         lp = CoverLP(sets, flights, graph.n_rows)
         lp.least_flight()

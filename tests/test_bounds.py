@@ -235,7 +235,7 @@ def test_flyable_sets_are_every_set_one_battery_flies(seed):
     """The listing against brute force: every row set whose best closed flight (every order and
     direction, timed from coordinates) keeps the battery, and only those, with that flight."""
     from conftest import best_flight
-    from cppmodel.bounds.flyable import flyable_sets
+    from cppmodel.bounds.flysets import flyable_sets
 
     rng = np.random.default_rng(70 + seed)
     rows = parallel_rows(rng, 6) if seed % 2 else random_rows(rng, 6)
@@ -290,7 +290,7 @@ def test_targets_first_flight_against_every_order(seed):
     """targets_first against brute force: every order and direction of a set that flies its target
     rows first, in priority order, from their fixed ends (rows not parallel, in wind on odd seeds);
     a set over the cap per UAV (first two seeds) is inf, a set without targets keeps its flight."""
-    from cppmodel.bounds.flyable import closed_flights, targets_first
+    from cppmodel.bounds.flysets import closed_flights, targets_first
 
     rng = np.random.default_rng(300 + seed)
     g0 = graph_of(rows_instance(random_rows(rng, 5), uavs=1, launch=(300.0, -200.0)))
@@ -321,6 +321,7 @@ def test_flyable_bound_counts_one_row_per_battery_by_hand(monkeypatch):
     exactly (the exact DP agrees); the cheap bounds, which divide rows among batteries, stay
     below it. Above the listing's cap the bound gives way to them."""
     import cppmodel.bounds.flyable as fl
+    import cppmodel.bounds.flysets as fs
 
     rows = [((0.0, 3000.0 + 150 * i), (1500.0, 3000.0 + 150 * i)) for i in range(4)]
     g = dataclasses.replace(graph_of(rows_instance(rows, uavs=1, max_flight=12.0)), battery_swap_min=3.0)
@@ -332,10 +333,10 @@ def test_flyable_bound_counts_one_row_per_battery_by_hand(monkeypatch):
     assert solve_exact(g).makespan_min == pytest.approx(by_hand, rel=1e-9)
     assert lower_bound(g) == (pytest.approx(by_hand, rel=1e-6), "flyable sets")
     assert max(bound(g) for bound in BOUNDS.values()) < by_hand - 1.0
-    assert fl.flyable_sets(g, max_sets=2) is None and lower_bound(g, None, 2)[1] != "flyable sets"
+    assert fs.flyable_sets(g, max_sets=2) is None and lower_bound(g, None, 2)[1] != "flyable sets"
     assert fl.flyable_bound(g, None, 1_000_000) == pytest.approx(by_hand, rel=1e-6)  # a larger cap: the same sets
-    monkeypatch.setattr(fl, "MAX_SETS", 2)
-    assert fl.flyable_sets(g) is None and fl.flyable_bound(g) == 0.0
+    monkeypatch.setattr(fs, "MAX_SETS", 2)
+    assert fs.flyable_sets(g) is None and fl.flyable_bound(g) == 0.0
     assert lower_bound(g)[1] != "flyable sets"
 
 

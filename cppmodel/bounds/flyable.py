@@ -7,12 +7,8 @@ out and home. Here every row set S that one battery can fly is listed with its l
 closed flight ``f(S)`` (Held-Karp over its rows, both directions, launch point to launch
 point), which is exactly what the brute force would charge.
 
-*Listing.* The fastest airspeed is fastest on every arc (in a uniform wind its disc of
-ground moves contains the slower ones'), so its ``f(S)`` is below every UAV's flight
-over S. By the triangle inequality a row taken out of a closed flight never lengthens
-it, so ``f`` grows with S and a set is flyable only if all its subsets are: the sets are
-built size by size from the flyable ones (the Apriori join), and Held-Karp runs batched
-in numpy over the candidates of one size.
+*Listing* (:mod:`cppmodel.bounds.flysets`): every flyable set with its least flight, for the
+fastest UAV, whose flight is below every UAV's.
 
 *The bound.* A plan with N sorties covers each row once with N flyable sets, so its
 flights add up to at least ``W(N) = min sum f(S) x_S`` over ``x >= 0`` with each row
@@ -25,7 +21,8 @@ the sum of the N largest gains over all UAVs (greedy). T is proven only if that 
 W(N) for some N; the bound is the least such T (bisection), N taken from the fewest sets
 that can cover the rows up to where even the least flight of any N plus N swaps no longer
 fits (which grows with N). With targets, a set holding target rows is charged the flight
-that flies them first (:func:`targets_first`), which every targets-first sortie over it
+that flies them first (:func:`~cppmodel.bounds.flysets.targets_first`), which every
+targets-first sortie over it
 takes at least.
 
 The listing is capped (``MAX_SETS`` sets, ``MAX_WORK`` Held-Karp operations, both scaled
@@ -41,187 +38,8 @@ import math
 import numpy as np
 
 from cppmodel.bounds.bisection import least
+from cppmodel.bounds.flysets import flyable_sets
 from cppmodel.graph import Graph
-
-MAX_SETS = 60_000  # the default of [limits] flyable_sets; the two caps below grow with it
-MAX_CANDIDATES = 120_000  # sets of one size to try (the join's output, before Held-Karp)
-MAX_WORK = 4e8  # Held-Karp element operations over all candidate sets
-TOL = 1e-9
-_BATCH_ELEMENTS = 4_000_000  # dp entries per batch (32 MB)
-
-
-def closed_flights(graph: Graph, k: int, sets: np.ndarray, start: np.ndarray | None = None) -> np.ndarray:
-    """Least closed flight of UAV k through each row set (rows of ``sets``, each of size q): batched Held-Karp.
-
-    ``dp(mask, j, f)``: from the launch point over the rows of ``mask``, ending by flying
-    row j in direction f (0: start to end), stored as ``dp[mask][:, 2 j + f]``.
-    O(n q^2 2^q) elements in O(q 2^q) numpy steps. ``start``: per set, the node the flight
-    starts from instead of the launch point (it still ends there).
-    """
-    n, q = sets.shape
-    entry = 2 * sets[:, :, None] + 1 + np.array([0, 1])  # (n, q, 2) node entering each row, each way
-    exit_ = 2 * sets[:, :, None] + 2 - np.array([0, 1])
-    t = lambda i, j: graph.arc_time(k, i, j)  # noqa: E731
-    fly = t(entry, exit_)
-    begin = np.zeros_like(entry) if start is None else np.broadcast_to(np.asarray(start)[:, None, None], entry.shape)
-    out = t(begin, entry) + fly
-    home = t(exit_, np.zeros_like(exit_))
-    if q == 1:
-        return (out + home).min(axis=(1, 2))
-    hop = t(exit_.reshape(1, n, 1, 2 * q), entry.transpose(1, 0, 2)[:, :, :, None])  # (j, n, f, i e)
-    dp = np.full((1 << q, n, 2 * q), np.inf)  # (mask, set, last row and way), contiguous per mask
-    for j in range(q):
-        dp[1 << j][:, 2 * j:2 * j + 2] = out[:, j]
-    for mask in range(3, 1 << q):
-        if mask & (mask - 1) == 0:
-            continue
-        for j in range(q):
-            if mask >> j & 1:
-                dp[mask][:, 2 * j:2 * j + 2] = (dp[mask ^ (1 << j)][:, None, :] + hop[j]).min(axis=2) + fly[:, j]
-    return (dp[-1] + home.reshape(n, 2 * q)).min(axis=1)
-
-
-def targets_first(graph: Graph, k: int, sets: list[tuple[int, ...]], flights: np.ndarray, prio) -> np.ndarray:
-    """``flights`` (UAV k's over ``sets``) with every set holding target rows charged as targets first fly it.
-
-    In a targets-first plan a UAV flies all its target rows before any other, in priority
-    order, each entered from its fixed end; so inside any one sortie its target rows come
-    first, in that order, and the sortie flies at least: launch point, those rows in turn,
-    then the set's other rows by Held-Karp from the last one's exit (``start``) back to the
-    launch point. A set holding more targets than ``max_per_uav`` is flown by no plan (inf).
-    Sets without targets keep their flights; without targets (``prio`` None) all do.
-    """
-    if prio is None:
-        return flights
-    rank = {r: i for i, r in enumerate(prio.rows)}
-    out = np.array(flights, dtype=float)
-    groups: dict[tuple, tuple[list[int], list[tuple[int, ...]]]] = {}  # (targets, others) -> sets, their others
-    for i, s in enumerate(sets):
-        mine = sorted(rank[r] for r in s if r in rank)
-        if not mine:
-            continue
-        if prio.max_per_uav is not None and sum(prio.counts[j] for j in mine) > prio.max_per_uav:
-            out[i] = np.inf
-            continue
-        rest = tuple(r for r in s if r not in rank)
-        at, others = groups.setdefault((tuple(mine), len(rest)), ([], []))
-        at.append(i)
-        others.append(rest)
-    t = lambda i, j: float(graph.arc_time(k, np.array(i), np.array(j)))  # noqa: E731
-    for (mine, q), (at, others) in groups.items():
-        head, node = 0.0, 0
-        for j in mine:
-            a, b = graph.row_nodes(prio.rows[j])[::-1] if prio.reversed[j] else graph.row_nodes(prio.rows[j])
-            head, node = head + t(node, a) + t(a, b), b
-        if q == 0:
-            out[at] = head + t(node, 0)
-        else:
-            out[at] = head + _batched(graph, k, np.asarray(others, dtype=np.int64), node)
-    return out
-
-
-def _batched(graph: Graph, k: int, level: np.ndarray, start: int | None = None) -> np.ndarray:
-    """:func:`closed_flights` over many sets of one size, in batches of ``_BATCH_ELEMENTS`` entries."""
-    n, q = level.shape
-    per = max(1, _BATCH_ELEMENTS // ((1 << q) * q * 2))
-    begin = None if start is None else np.full(n, start, dtype=np.int64)
-    return np.concatenate([closed_flights(graph, k, level[i:i + per], None if begin is None else begin[i:i + per])
-                           for i in range(0, n, per)])
-
-
-def _fastest(graph: Graph) -> int:
-    """The UAV (0-based) of the highest airspeed: the least time on every arc."""
-    return int(np.argmax(graph.airspeed))
-
-
-def flyable_sets(graph: Graph, max_sets: int | None = None) -> tuple[list[tuple[int, ...]], np.ndarray] | None:
-    """Every row set one battery can fly (fastest UAV), with its least closed flight; None above the
-    caps (``max_sets`` sets, default ``MAX_SETS``; ``MAX_WORK`` Held-Karp element operations and
-    ``MAX_CANDIDATES`` sets of one size to try, both scaled by ``max_sets / MAX_SETS``).
-
-    Returns
-    -------
-    (sets, flights) or None
-        Sorted row tuples and their flights in minutes.
-    """
-    if graph.max_flight_time_min is None:
-        return None
-    scale = 1.0 if max_sets is None else max_sets / MAX_SETS
-    key = (MAX_SETS * scale, MAX_WORK * scale, MAX_CANDIDATES * scale)
-    if _LAST[0] is not graph or _LAST[1] != key:  # the bound and the set partition list the same graph's sets
-        _LAST[:] = [graph, key, _listed(graph, *key)]
-    return _LAST[2]
-
-
-_LAST: list = [None, None, None]  # the last graph listed (graphs are frozen), the caps and its sets
-
-
-def _listed(graph: Graph, max_sets: float, max_work: float, max_candidates: float):
-    """:func:`flyable_sets` without the cache."""
-    lim = graph.max_flight_time_min
-    k, cap = _fastest(graph), lim * (1 + TOL) + TOL
-    level = np.arange(graph.n_rows, dtype=np.int64)[:, None]
-    sets: list[tuple[int, ...]] = []
-    flights: list[np.ndarray] = []
-    work = 0.0
-    rate = 1.0  # share of the last size's candidates that a battery flies
-    while len(level):
-        q = level.shape[1]
-        work += len(level) * q * q * 4.0 * (1 << q)
-        if work > max_work or len(sets) + rate * len(level) > 2 * max_sets:
-            return None  # over the cap, or twice over it if the last size's share flies: skip the Held-Karp
-        f = _batched(graph, k, level)
-        keep = f <= cap
-        rate = float(keep.mean())
-        level, f = level[keep], f[keep]
-        sets.extend(map(tuple, level.tolist()))
-        flights.append(f)
-        if len(sets) > max_sets:
-            return None
-        level = _join(level, int(max_candidates))
-        if level is None:
-            return None
-    return sets, np.concatenate(flights) if flights else np.zeros(0)
-
-
-def _void(rows: np.ndarray) -> np.ndarray:
-    """Each row of a 2-d int array as one opaque value (for sorting and membership)."""
-    rows = np.ascontiguousarray(rows)
-    return rows.view(np.dtype((np.void, rows.dtype.itemsize * rows.shape[1]))).ravel()
-
-
-def _join(level: np.ndarray, most: int) -> np.ndarray | None:
-    """Apriori: the (q+1)-sets whose q-subsets are all in ``level`` (sorted rows, lexicographic order);
-    None when the join of two sets sharing their first q - 1 rows gives more than ``most``."""
-    n, q = level.shape
-    if n < 2:
-        return np.zeros((0, q + 1), dtype=np.int64)
-    head = np.ones(n, dtype=bool)  # runs sharing the first q - 1 rows
-    head[1:] = (level[1:, :-1] != level[:-1, :-1]).any(axis=1)
-    ends = np.append(np.flatnonzero(head)[1:], n)[np.cumsum(head) - 1]
-    later = ends - np.arange(n) - 1  # partners of each set within its run
-    if int(later.sum()) > most:
-        return None
-    a = np.repeat(np.arange(n), later)
-    b = a + 1 + np.arange(len(a)) - np.repeat(np.cumsum(later) - later, later)
-    cand = np.concatenate([level[a], level[b, -1:]], axis=1)
-    known = np.sort(_void(level))
-    ok = np.ones(len(cand), dtype=bool)
-    for i in range(q - 1):  # the subsets without row i (those without the last two are a and b)
-        sub = _void(np.delete(cand, i, axis=1))
-        pos = np.minimum(np.searchsorted(known, sub), len(known) - 1)
-        ok &= known[pos] == sub
-    return cand[ok]
-
-
-def flyable_for(graph: Graph, prio, sets: list[tuple[int, ...]], flights: np.ndarray
-                ) -> tuple[list[tuple[int, ...]], np.ndarray]:
-    """The listed sets that one battery flies targets first, with the fastest UAV's flights (all without targets)."""
-    if prio is None:
-        return sets, flights
-    f = targets_first(graph, _fastest(graph), sets, flights, prio)
-    keep = f <= graph.max_flight_time_min * (1 + TOL) + TOL
-    return [s for s, kept in zip(sets, keep) if kept], f[keep]
 
 
 class CoverLP:
@@ -269,17 +87,17 @@ class CoverLP:
 
 def flyable_bound(graph: Graph, prio=None, max_sets: int | None = None) -> float:
     """The flyable-set bound (module docstring); 0 without battery swaps or above the listing's caps
-    (``max_sets``: :func:`flyable_sets`).
+    (``max_sets``: :func:`~cppmodel.bounds.flysets.flyable_sets`).
 
     With targets (``prio``) a set holding target rows is charged its targets-first flight
-    (:func:`targets_first`), and dropped where that is over the battery.
+    (:func:`~cppmodel.bounds.flysets.targets_first`), and dropped where that is over the battery.
     """
     if not graph.multi_sortie or graph.n_rows == 0:
         return 0.0
-    listed = flyable_sets(graph, max_sets)
+    listed = flyable_sets(graph, prio, max_sets)
     if listed is None:
         return 0.0
-    sets, flights = flyable_for(graph, prio, *listed)
+    sets, flights = listed
     flights = np.minimum(flights, graph.max_flight_time_min)  # within the tolerance above the limit: lower is safe
     R, swap = graph.n_rows, float(graph.battery_swap_min)
     if len({r for s in sets for r in s}) < R:

@@ -782,7 +782,7 @@ def test_set_partition_over_the_sets_of_least_reduced_cost(monkeypatch):
     plan still passes the checker, is never longer than the one given, and on most of these
     instances is shorter than every row flown alone."""
     import cppmodel.sortiesets as ss
-    from cppmodel.bounds.flyable import flyable_sets
+    from cppmodel.bounds.flysets import flyable_sets
 
     restricted = shorter = 0
     for seed in range(16):
