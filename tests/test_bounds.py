@@ -256,6 +256,29 @@ def test_flyable_sets_are_every_set_one_battery_flies(seed):
     assert dict(zip(sets, got.tolist())) == pytest.approx(want, rel=1e-6)
 
 
+@pytest.mark.parametrize("seed", range(3))
+def test_flyable_sets_same_in_small_batches_and_without_the_table(seed, monkeypatch):
+    """The listing grows Held-Karp from the listed subsets: cut into batches of a few sets, and with
+    arc times computed on demand instead of looked up, it lists the same sets with the same
+    flights (14 rows, a battery of 1.5-2.5 farthest rows, wind on some seeds)."""
+    from cppmodel.bounds import flysets as fs
+    from cppmodel.routing.split import row_out_and_back
+
+    rng = np.random.default_rng(seed)
+    rows = parallel_rows(rng, 14) if seed % 2 else random_rows(rng, 14)
+    g0 = graph_of(rows_instance(rows, uavs=2, launch=(-300.0, -300.0)))
+    wind = (120.0, -60.0) if seed else (0.0, 0.0)
+    g0 = Graph(g0.points, g0.airspeed, g0.setup_time_min, g0.operators, None, wind)
+    alone = float(np.minimum(*row_out_and_back(g0)).min(axis=0).max())
+    g = dataclasses.replace(g0, max_flight_time_min=alone * float(rng.uniform(1.5, 2.5)), battery_swap_min=2.0)
+    sets, flights = fs._listed(g, fs.MAX_SETS, fs.MAX_WORK, fs.MAX_CANDIDATES)
+    assert max(map(len, sets)) >= 3
+    monkeypatch.setattr(fs, "_BATCH_ELEMENTS", 64)
+    monkeypatch.setattr(fs, "_TABLE_NODES", 0)
+    sets2, flights2 = fs._listed(g, fs.MAX_SETS, fs.MAX_WORK, fs.MAX_CANDIDATES)
+    assert sets2 == sets and np.allclose(flights2, flights, rtol=1e-12, atol=0)
+
+
 def _prio(g: Graph, rng) -> PriorityRows:
     """1-3 target rows of 1-2 targets, fixed entries, a cap per UAV on half the draws."""
     t = int(rng.integers(1, min(3, g.n_rows) + 1))

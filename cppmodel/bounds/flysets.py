@@ -6,9 +6,10 @@ contains the slower ones'), so its least closed flight ``f(S)`` over a row set S
 over its rows, both directions, launch point to launch point) is below every UAV's. By the
 triangle inequality a row taken out of a closed flight never lengthens it, so ``f`` grows
 with S and a set is flyable only if all its subsets are: the sets are built size by size
-from the flyable ones (the Apriori join), and Held-Karp runs batched in numpy over the
-candidates of one size. With targets first, a set holding target rows is charged the flight
-that flies them first (:func:`targets_first`).
+from the flyable ones (the Apriori join). Held-Karp grows with them: the open flights of the
+sets of one size are kept, and each candidate of the next size is priced from its subsets,
+batched in numpy. With targets first, a set holding target rows is charged the flight that
+flies them first (:func:`targets_first`).
 
 The listing is capped (``MAX_SETS`` sets, ``MAX_WORK`` Held-Karp operations, both scaled by
 ``[limits] flyable_sets``): with a battery that flies many rows the sets explode, and
@@ -23,9 +24,10 @@ from cppmodel.graph import Graph
 
 MAX_SETS = 60_000  # the default of [limits] flyable_sets; the two caps below grow with it
 MAX_CANDIDATES = 120_000  # sets of one size to try (the join's output, before Held-Karp)
-MAX_WORK = 4e8  # Held-Karp element operations over all candidate sets
+MAX_WORK = 4e7  # Held-Karp element operations (4 q^2 per candidate of size q) over all sizes: about 1.5 s
 TOL = 1e-9
 _BATCH_ELEMENTS = 4_000_000  # dp entries per batch (32 MB)
+_TABLE_NODES = 2_001  # a table of arc times up to 1,000 rows (32 MB)
 
 
 def closed_flights(graph: Graph, k: int, sets: np.ndarray, start: np.ndarray | None = None) -> np.ndarray:
@@ -148,31 +150,77 @@ _LAST: list = [None, None, None, {}]  # the last graph listed (graphs are frozen
 
 
 def _listed(graph: Graph, max_sets: float, max_work: float, max_candidates: float):
-    """:func:`flyable_sets` without the cache."""
+    """:func:`flyable_sets` without the cache.
+
+    Held-Karp grows with the listing: the open flights ``dp(S, j, f)`` of every listed set are
+    kept for one size, and a candidate S of the next is priced from its subsets S - j, all of
+    them listed (the join's test), in O(q^2) per set instead of O(q^2 2^q) from scratch.
+    """
     lim = graph.max_flight_time_min
-    k, cap = _fastest(graph), lim * (1 + TOL) + TOL
+    t, cap = _timer(graph, _fastest(graph)), lim * (1 + TOL) + TOL
     level = np.arange(graph.n_rows, dtype=np.int64)[:, None]
     sets: list[tuple[int, ...]] = []
     flights: list[np.ndarray] = []
     work = 0.0
     rate = 1.0  # share of the last size's candidates that a battery flies
+    dp = index = None  # the last size's open flights, and its sets sorted (as _void) with their places
     while len(level):
         q = level.shape[1]
-        work += len(level) * q * q * 4.0 * (1 << q)
+        work += len(level) * 4.0 * q * q
         if work > max_work or len(sets) + rate * len(level) > 2 * max_sets:
-            return None  # over the cap, or twice over it if the last size's share flies: skip the Held-Karp
-        f = _batched(graph, k, level)
+            return None  # over the cap, or twice over it if the last size's share flies: skip the pricing
+        f, dp = _grown(t, level, dp, index)
         keep = f <= cap
         rate = float(keep.mean())
-        level, f = level[keep], f[keep]
+        level, f, dp = level[keep], f[keep], dp[keep]
         sets.extend(map(tuple, level.tolist()))
         flights.append(f)
         if len(sets) > max_sets:
             return None
-        level = _join(level, int(max_candidates))
+        voids = _void(level)
+        order = np.argsort(voids)
+        index = voids[order], order
+        level = _join(level, int(max_candidates), index[0])
         if level is None:
             return None
     return sets, np.concatenate(flights) if flights else np.zeros(0)
+
+
+def _grown(t, level: np.ndarray, dp: np.ndarray | None, index: tuple | None):
+    """Closed flights of the sets of ``level`` (n, q) and their open flights (n, 2q): column 2 j + f
+    ends by flying the set's j-th row in direction f. ``t``: the UAV's arc times (:func:`_timer`).
+    ``dp`` and ``index`` on entry: the previous size's open flights, and its sets sorted (as
+    :func:`_void`) with their places, which hold every S - j (None for single rows)."""
+    n, q = level.shape
+    per = max(1, _BATCH_ELEMENTS // (4 * q * q))
+    if n > per:
+        parts = [_grown(t, level[i:i + per], dp, index) for i in range(0, n, per)]
+        return np.concatenate([p[0] for p in parts]), np.concatenate([p[1] for p in parts])
+    entry = 2 * level[:, :, None] + 1 + np.array([0, 1])  # (n, q, 2) node entering each row, each way
+    exit_ = 2 * level[:, :, None] + 2 - np.array([0, 1])
+    fly = t(entry, exit_)
+    if dp is None:
+        new = t(np.zeros_like(entry), entry) + fly
+    else:
+        new = np.empty((n, q, 2))
+        known, places = index
+        for j in range(q):
+            rest = np.delete(np.arange(q), j)
+            at = places[np.searchsorted(known, _void(level[:, rest]))]  # S - j is listed
+            hop = t(exit_[:, rest].reshape(n, 2 * (q - 1), 1), entry[:, j][:, None, :])  # (n, i e, f)
+            new[:, j] = (dp[at][:, :, None] + hop).min(axis=1) + fly[:, j]
+    home = t(exit_, np.zeros_like(exit_))
+    return (new + home).min(axis=(1, 2)), new.reshape(n, 2 * q)
+
+
+def _timer(graph: Graph, k: int):
+    """UAV k's arc times ``t(i, j)``, looked up in a table of every arc up to ``_TABLE_NODES`` nodes
+    (the same values as :meth:`Graph.arc_time`, which computes them on demand above that)."""
+    if graph.n_nodes > _TABLE_NODES:
+        return lambda i, j: graph.arc_time(k, i, j)
+    nodes = np.arange(graph.n_nodes)
+    table = graph.arc_time(k, nodes[:, None], nodes[None, :])
+    return lambda i, j: table[i, j]
 
 
 def _void(rows: np.ndarray) -> np.ndarray:
@@ -181,9 +229,10 @@ def _void(rows: np.ndarray) -> np.ndarray:
     return rows.view(np.dtype((np.void, rows.dtype.itemsize * rows.shape[1]))).ravel()
 
 
-def _join(level: np.ndarray, most: int) -> np.ndarray | None:
-    """Apriori: the (q+1)-sets whose q-subsets are all in ``level`` (sorted rows, lexicographic order);
-    None when the join of two sets sharing their first q - 1 rows gives more than ``most``."""
+def _join(level: np.ndarray, most: int, known: np.ndarray) -> np.ndarray | None:
+    """Apriori: the (q+1)-sets whose q-subsets are all in ``level`` (sorted rows, lexicographic order;
+    ``known``: its sets as :func:`_void`, sorted); None when the join of two sets sharing their
+    first q - 1 rows gives more than ``most``."""
     n, q = level.shape
     if n < 2:
         return np.zeros((0, q + 1), dtype=np.int64)
@@ -196,7 +245,6 @@ def _join(level: np.ndarray, most: int) -> np.ndarray | None:
     a = np.repeat(np.arange(n), later)
     b = a + 1 + np.arange(len(a)) - np.repeat(np.cumsum(later) - later, later)
     cand = np.concatenate([level[a], level[b, -1:]], axis=1)
-    known = np.sort(_void(level))
     ok = np.ones(len(cand), dtype=bool)
     for i in range(q - 1):  # the subsets without row i (those without the last two are a and b)
         sub = _void(np.delete(cand, i, axis=1))
