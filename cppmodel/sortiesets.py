@@ -13,9 +13,11 @@ targets-first flight (:func:`cppmodel.bounds.flysets.targets_first`: those rows 
 priority order), and each UAV flies at most one such set, its first sortie (a restriction:
 a plan whose owner needs two batteries for its targets is not among these). HiGHS stops after
 its root node (``nodes``; deterministic, no wall clock), and the plan is kept only where
-it is shorter. Above ``MAX_BINARIES`` variables only the sets of least reduced cost in the
-LP of the flyable-set bound are offered, with the plan's own sorties (a restricted master:
-no longer exact, but it holds the plan wherever the sets list its sorties).
+it is shorter. Above ``MAX_BINARIES`` variables only some sets are offered, with the plan's own
+sorties (a restricted master: no longer exact, but it holds the plan wherever the sets list its
+sorties): first those the pricing of the flyable-set bound's LP offered HiGHS (each paid its
+way at some point, :class:`~cppmodel.bounds.flyable.CoverLP`), then the others, each by least
+reduced cost.
 """
 
 from __future__ import annotations
@@ -170,12 +172,12 @@ def set_partition(plan: Plan, graph: Graph, prio=None, nodes: int = 1, wall_s: f
     if listed is None:
         return plan
     sets, flights = listed
-    if len(sets) * graph.uavs > MAX_BINARIES:  # the sets the LP finds most worth flying, and the plan's
+    if len(sets) * graph.uavs > MAX_BINARIES:  # the sets the LP's pricing offered, the others, and the plan's
         lp = CoverLP(sets, flights, graph.n_rows)
         lp.least_flight()
         where = {st: i for i, st in enumerate(sets)}
         own = [where.get(tuple(sorted(rows)), -1) for u in plan.uavs for rows in _sortie_rows(graph, u)]
-        keep = np.union1d(np.argsort(lp.reduced_costs(), kind="stable")[:MAX_BINARIES // graph.uavs],
+        keep = np.union1d(np.lexsort((lp.reduced_costs(), ~lp.offered))[:MAX_BINARIES // graph.uavs],
                           [i for i in own if i >= 0]).astype(np.int64)
         sets, flights = [sets[i] for i in keep], flights[keep]
     limit = SAFETY_S if wall_s is None else min(SAFETY_S, wall_s)

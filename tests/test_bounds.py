@@ -279,6 +279,51 @@ def test_flyable_sets_same_in_small_batches_and_without_the_table(seed, monkeypa
     assert sets2 == sets and np.allclose(flights2, flights, rtol=1e-12, atol=0)
 
 
+def _full_lp(sets, flights, R, N):
+    """W(N) with every set in one HiGHS model (None: any count); inf where HiGHS finds it infeasible."""
+    import highspy
+
+    h = highspy.Highs()
+    h.setOptionValue("output_flag", False)
+    n = len(sets)
+    h.addVars(n, np.zeros(n), np.full(n, highspy.kHighsInf))
+    h.changeColsCost(n, np.arange(n, dtype=np.int32), np.asarray(flights, dtype=float))
+    for r in range(R):
+        at = np.array([i for i, s in enumerate(sets) if r in s], dtype=np.int32)
+        h.addRow(1.0, 1.0, len(at), at, np.ones(len(at)))
+    lo, hi = (0.0, float(n)) if N is None else (float(N), float(N))
+    h.addRow(lo, hi, n, np.arange(n, dtype=np.int32), np.ones(n))
+    h.run()
+    if h.getModelStatus() == highspy.HighsModelStatus.kInfeasible:
+        return math.inf
+    return h.getInfo().objective_function_value
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_cover_lp_priced_over_the_list_equals_the_whole_lp(seed, monkeypatch):
+    """CoverLP offers HiGHS the sets a few at a time (the most negative reduced costs, priced over
+    the whole list): W(N) equals the LP over every set at once for every N, and where no N sets
+    cover the rows it is at least the longest flight (the artificial slack's cost); the reduced
+    costs it leaves are those of the whole LP's duals (none negative)."""
+    from cppmodel.bounds.flyable import CoverLP
+
+    rng = np.random.default_rng(500 + seed)
+    R = int(rng.integers(5, 10))
+    sets = sorted({tuple(sorted(rng.choice(R, int(rng.integers(2, 5)), replace=False).tolist()))
+                   for _ in range(60)} | {(r,) for r in range(R)})
+    flights = np.array([len(s) * 2.0 + rng.uniform(0, 3) for s in sets])
+    monkeypatch.setattr(CoverLP, "BATCH", 3)  # many rounds of pricing
+    lp = CoverLP(sets, flights, R)
+    assert lp.least_flight() == pytest.approx(_full_lp(sets, flights, R, None), rel=1e-6)
+    assert (lp.reduced_costs() >= -1e-7).all() and 0 < lp.offered.sum() < len(sets)
+    for N in range(1, R + 2):
+        want, got = _full_lp(sets, flights, R, N), lp.least_flight(N)
+        if math.isfinite(want):
+            assert got == pytest.approx(want, rel=1e-6)
+        else:
+            assert got >= flights.max()
+
+
 def _prio(g: Graph, rng) -> PriorityRows:
     """1-3 target rows of 1-2 targets, fixed entries, a cap per UAV on half the draws."""
     t = int(rng.integers(1, min(3, g.n_rows) + 1))

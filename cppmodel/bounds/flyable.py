@@ -43,46 +43,75 @@ from cppmodel.graph import Graph
 
 
 class CoverLP:
-    """The LP ``W(N) = min sum f(S) x_S``: every row covered once by the flyable sets, ``sum x_S = N``."""
+    """The LP ``W(N) = min sum f(S) x_S``: every row covered once by the flyable sets, ``sum x_S = N``.
+
+    Solved by pricing the listed sets (column generation over a list, so exact): HiGHS holds
+    the single rows and the sets it was offered, and after each solve every listed set's
+    reduced cost is computed from the duals in numpy; the ``BATCH`` most negative join, until
+    none is below ``-TOL_RC``. The count row has an artificial slack at a large cost both ways,
+    so each restricted LP is feasible; with it the LP is a relaxation of W(N) (any cover with N
+    sets is feasible at the same cost and slack 0), so its optimum is a valid bound, and where
+    no N sets cover the rows it is large (the slack's cost).
+    """
+
+    BATCH = 2_000  # sets joining HiGHS's model per round
+    TOL_RC = 1e-9
 
     def __init__(self, sets: list[tuple[int, ...]], flights: np.ndarray, R: int) -> None:
         import highspy
         from pyomo.common.tee import capture_output
 
-        self.hs, self.R = highspy, R
+        self.hs, self.R, self.n = highspy, R, len(sets)
+        self.size = np.fromiter((len(s) for s in sets), dtype=np.int64, count=self.n)
+        self.flat = np.fromiter((r for s in sets for r in s), dtype=np.int64, count=int(self.size.sum()))
+        self.starts = np.concatenate([[0], np.cumsum(self.size)[:-1]]).astype(np.int64)
+        self.f = np.asarray(flights, dtype=float)
         with capture_output(capture_fd=True):  # HiGHS prints its banner on stdout when made
             h = self.h = highspy.Highs()
             h.setOptionValue("output_flag", False)
-        n = len(sets)
-        h.addVars(n, np.zeros(n), np.full(n, highspy.kHighsInf))
-        h.changeColsCost(n, np.arange(n, dtype=np.int32), flights.astype(float))
-        size = np.fromiter((len(s) for s in sets), dtype=np.int64, count=n)
-        col = np.repeat(np.arange(n, dtype=np.int32), size)
-        row = np.fromiter((r for s in sets for r in s), dtype=np.int64, count=int(size.sum()))
-        order = np.argsort(row, kind="stable")
-        starts = np.searchsorted(row[order], np.arange(R)).astype(np.int32)
-        ones = np.ones(R)
-        h.addRows(R, ones, ones, len(order), starts, col[order], np.ones(len(order)))
-        h.addRow(0.0, float(n), n, np.arange(n, dtype=np.int32), np.ones(n))  # the count of sorties
-        self.n = n
+        none = np.zeros(0, dtype=np.int32)
+        h.addRows(R, np.ones(R), np.ones(R), 0, none, none, np.zeros(0))
+        h.addRow(0.0, float(self.n), 0, none, np.zeros(0))  # the count of sorties
+        big = 1e3 * (float(self.f.max(initial=0.0)) + 1.0)
+        for sign in (1.0, -1.0):  # the count row's artificial slack (columns 0 and 1)
+            h.addCol(big, 0.0, highspy.kHighsInf, 1, np.array([R], dtype=np.int32), np.array([sign]))
+        self.offered = np.zeros(self.n, dtype=bool)
+        self._offer(np.flatnonzero(self.size == 1))
+        self.rc = np.zeros(self.n)
+
+    def _offer(self, idx: np.ndarray) -> None:
+        """Join the sets ``idx`` (not yet offered) to HiGHS's model."""
+        idx = idx[~self.offered[idx]]
+        if not len(idx):
+            return
+        self.offered[idx] = True
+        take = np.concatenate([np.arange(self.starts[i], self.starts[i] + self.size[i]) for i in idx])
+        ind = np.insert(self.flat[take], np.cumsum(self.size[idx]), self.R)  # each set's rows, then the count row
+        starts = np.concatenate([[0], np.cumsum(self.size[idx] + 1)[:-1]]).astype(np.int32)
+        self.h.addCols(len(idx), self.f[idx], np.zeros(len(idx)), np.full(len(idx), self.hs.kHighsInf),
+                       len(ind), starts, ind.astype(np.int32), np.ones(len(ind)))
 
     def least_flight(self, N: int | None = None) -> float:
-        """W(N), or the least over every N (None); inf when no N sets cover the rows, 0 when HiGHS
-        cannot tell (no claim). The optimum is lowered by 1e-7 of itself, HiGHS's feasibility tolerance."""
+        """W(N), or the least over every N (None); at least the slack's cost (1,000 longest flights)
+        where no N sets cover the rows; 0 when HiGHS cannot tell (no claim). The optimum is lowered
+        by 1e-7 of itself, HiGHS's feasibility tolerance."""
         lo, hi = (0.0, float(self.n)) if N is None else (float(N), float(N))
         self.h.changeRowBounds(self.R, lo, hi)
-        self.h.run()
-        status = self.h.getModelStatus()
-        if status == self.hs.HighsModelStatus.kInfeasible:
-            return math.inf
-        if status != self.hs.HighsModelStatus.kOptimal:
-            return 0.0
+        while True:
+            self.h.run()
+            if self.h.getModelStatus() != self.hs.HighsModelStatus.kOptimal:
+                return 0.0
+            duals = np.asarray(self.h.getSolution().row_dual, dtype=float)
+            self.rc = self.f - np.add.reduceat(duals[:self.R][self.flat], self.starts) - duals[self.R]
+            below = np.flatnonzero(self.rc < -self.TOL_RC)
+            if not len(below):
+                break
+            self._offer(below[np.argsort(self.rc[below], kind="stable")[:self.BATCH]])
         return float(self.h.getInfo().objective_function_value) * (1 - 1e-7)
 
     def reduced_costs(self) -> np.ndarray:
-        """Each set's reduced cost at the last optimum solved (how far it is from paying its way)."""
-        sol = self.h.getSolution()
-        return np.asarray(sol.col_dual, dtype=float)
+        """Each listed set's reduced cost at the last optimum solved (how far it is from paying its way)."""
+        return self.rc
 
 
 def flyable_bound(graph: Graph, prio=None, max_sets: int | None = None) -> float:
