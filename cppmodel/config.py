@@ -31,6 +31,7 @@ to its method, which builds its typed parameters from it. It imports no method.
 from __future__ import annotations
 
 import math
+import os
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -123,4 +124,15 @@ def read_config(path: str | Path | None, sections: tuple[str, ...] = ()) -> Conf
     """Read a config file (``None``: the defaults); method tables are checked by the registry."""
     if path is None:
         return Config()
-    return parse_config(read_toml(path, "config"), str(path), sections)
+    return parse_config(with_model_paths(read_toml(path, "config"), Path(path).parent), str(path), sections)
+
+
+def with_model_paths(data: dict, folder: Path) -> dict:
+    """A config's dict with each relative model file (``model = "....py"`` in a method's table) made
+    relative to ``folder``, the config file's, as an instance's ``[area] file`` is to its file."""
+    def fixed(table):
+        m = table.get("model") if isinstance(table, dict) else None
+        if isinstance(m, str) and m.endswith(".py") and not Path(m).is_absolute():
+            return {**table, "model": os.path.normpath(folder / m)}
+        return table
+    return {k: fixed(v) for k, v in data.items()}

@@ -328,3 +328,45 @@ def test_the_example_grid_expands(tmp_path):
     assert len(tasks) == len(instances) * 2 * (1 + 2 + 2)  # fleets x (exact + 2 seeds of fast and aco)
     assert all(t.config["aco"]["ants"] == 8 for t in tasks if t.method == "aco")
     assert len(list((tmp_path / "instances").glob("*.toml"))) == 4
+
+
+def test_a_task_key_follows_the_files_it_names(tmp_path):
+    """The key hashes the area file an instance names and the model file a config names (an edit of
+    either was served the old result), and a config's name (two configs of one content were one
+    column of results); a model path in a config file is relative to that file."""
+    from cppmodel.app.campaign import task_key
+    from cppmodel.app.campaign.grid import _configs
+    from cppmodel.tables import Table
+
+    geo = ROOT / "instances" / "geo"
+    shutil.copy(geo / "sand_cay_geojson.toml", tmp_path / "cay.toml")
+    shutil.copy(geo / "sand_cay.geojson", tmp_path / "sand_cay.geojson")
+    (tmp_path / "m").mkdir()
+    shutil.copy(ROOT / "models" / "coverage_rows.py", tmp_path / "m" / "rows.py")
+    for name in ("a", "b"):
+        (tmp_path / "m" / f"{name}.toml").write_text('[milp]\nmodel = "rows.py"\n', encoding="utf-8")
+    g = Table({"configs": ["m/a.toml", "m/b.toml"]}, str(tmp_path / "grid.toml"))
+    (a, da), (b, db) = _configs(tmp_path / "grid.toml", g, None)
+    assert da == db and Path(da["milp"]["model"]) == tmp_path / "m" / "rows.py"
+    data = (tmp_path / "cay.toml").read_bytes()
+    key = lambda cfg, name: task_key(Task(str(tmp_path / "cay.toml"), "milp", 2, 1, None, cfg, name), data)  # noqa: E731
+    before = key(da, a)
+    assert key(db, b) != before and key(da, a) == before
+    area = tmp_path / "sand_cay.geojson"
+    area.write_text(area.read_text(encoding="utf-8").replace("114.4", "114.5"), encoding="utf-8")
+    after_area = key(da, a)
+    assert after_area != before
+    (tmp_path / "m" / "rows.py").write_text((tmp_path / "m" / "rows.py").read_text() + "\n# edited\n")
+    assert key(da, a) != after_area
+
+
+def test_a_model_path_in_a_config_file_is_relative_to_it(tmp_path, monkeypatch):
+    """solve --config: [milp] model = "x.py" is found beside the config file, from any folder."""
+    from cppmodel.methods.registry import load_config
+
+    (tmp_path / "m").mkdir()
+    shutil.copy(ROOT / "models" / "coverage_rows.py", tmp_path / "m" / "rows.py")
+    (tmp_path / "m" / "c.toml").write_text('[milp]\nmodel = "rows.py"\n', encoding="utf-8")
+    monkeypatch.chdir(tmp_path)
+    cfg = load_config(Path("m") / "c.toml")
+    assert Path(cfg.sections["milp"]["model"]).resolve() == (tmp_path / "m" / "rows.py").resolve()

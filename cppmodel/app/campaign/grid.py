@@ -81,7 +81,7 @@ def _configs(path: Path, g, config: str | Path | None) -> list[tuple[str, dict]]
     files = [f if isinstance(f, Path) else path.parent / f for f in files]
     if len({f.stem for f in files}) < len(files):
         raise g.fail("configs", "must name files of distinct names (a name is the results' config column)")
-    out = [(f.stem, lib.read_toml(f, "config")) for f in files] or [("default", {})]
+    out = [(f.stem, lib.with_model_paths(lib.read_toml(f, "config"), f.parent)) for f in files] or [("default", {})]
     for (_, d), f in zip(out, files):
         cfg = lib.parse_config(d, str(f), lib.registry.SECTIONS)
         for m in lib.registry.METHODS.values():

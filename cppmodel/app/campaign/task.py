@@ -6,8 +6,10 @@ from __future__ import annotations
 import functools
 import hashlib
 import json
+import tomllib
 from dataclasses import dataclass, field
 from importlib.metadata import version
+from pathlib import Path
 from types import SimpleNamespace
 
 
@@ -26,7 +28,7 @@ def library() -> SimpleNamespace:
     from cppmodel.app.io import write_csv, write_figure, write_json, write_text
     from cppmodel.app.report import plan_dict
     from cppmodel.area.reader import load_instance, parse_instance
-    from cppmodel.config import parse_config
+    from cppmodel.config import parse_config, with_model_paths
     from cppmodel.methods import registry
     from cppmodel.pipeline import run
     from cppmodel.modeling.solvers import check_solver
@@ -35,7 +37,8 @@ def library() -> SimpleNamespace:
     return SimpleNamespace(load_grid=load_grid, write_csv=write_csv, write_figure=write_figure, write_json=write_json,
                            write_text=write_text, plan_dict=plan_dict, load_instance=load_instance,
                            parse_instance=parse_instance, parse_config=parse_config, registry=registry, run=run,
-                           check_solver=check_solver, Table=Table, read_toml=read_toml)
+                           check_solver=check_solver, Table=Table, read_toml=read_toml,
+                           with_model_paths=with_model_paths)
 
 
 @dataclass(frozen=True)
@@ -68,7 +71,29 @@ class Task:
 
 
 def task_key(task: Task, data: bytes) -> str:
-    """The sha256 of what decides a task's result; ``data`` is its instance file's bytes."""
+    """The sha256 of what decides a task's result; ``data`` is its instance file's bytes.
+
+    Besides the instance's bytes, the method, the config (and its name: two configs of the
+    same contents are two columns of results), the fleet, the seed and the version, it hashes
+    the files they name (:func:`named_files`): an edited area or model file is a new task.
+    """
     spec = {"instance_sha256": hashlib.sha256(data).hexdigest(), "method": task.method, "config": task.config,
-            "uavs": task.uavs, "operators": task.operators, "seed": task.seed, "cppmodel": version("cppmodel")}
+            "config_name": task.config_name, "uavs": task.uavs, "operators": task.operators, "seed": task.seed,
+            "cppmodel": version("cppmodel"), "files": named_files(task, data)}
     return hashlib.sha256(json.dumps(spec, sort_keys=True, default=str).encode("utf-8")).hexdigest()
+
+
+def named_files(task: Task, data: bytes) -> dict[str, str]:
+    """The sha256 of each file a task reads besides its instance ("missing" for none there): the
+    instance's ``[area] file`` (relative to the instance file) and the model files its config names
+    (``model = "....py"`` in any table; a config file's own are made absolute when it is read)."""
+    names = []
+    try:
+        area = tomllib.loads(data.decode("utf-8")).get("area", {})
+    except (UnicodeDecodeError, tomllib.TOMLDecodeError):
+        area = {}  # the task reports the bad instance itself
+    if isinstance(area, dict) and isinstance(area.get("file"), str):
+        names.append(Path(task.path).parent / area["file"])
+    names += [Path(t["model"]) for t in task.config.values()
+              if isinstance(t, dict) and isinstance(t.get("model"), str) and t["model"].endswith(".py")]
+    return {str(p): hashlib.sha256(p.read_bytes()).hexdigest() if p.is_file() else "missing" for p in names}
