@@ -24,6 +24,7 @@ from cppmodel.errors import InputError, PlanError
 from cppmodel.graph import Graph
 from cppmodel.methods import registry
 from cppmodel.methods.base import Method, Problem
+from cppmodel.modeling.solvers import PROVEN_GAP
 from cppmodel.plans.checker import plan_problems
 from cppmodel.plans.plan import Plan, no_plan, relative_gap
 from cppmodel.plans.targets import priority_rows, target_reports, targets_first_ok
@@ -204,5 +205,8 @@ def with_proven_bound(plan: Plan, problem: Problem, cfg: Config) -> Plan:
         plan = plan.with_(stats={**plan.stats, "solver_bound_min": plan.bound_min})
     if plan.makespan_min < bound <= plan.makespan_min * (1 + 1e-9):
         bound = plan.makespan_min  # equal up to rounding: the plan is optimal
-    return plan.with_(bound_min=bound, gap=relative_gap(plan.makespan_min, bound),
-                      stats={**plan.stats, "bound_from": name})
+    gap = relative_gap(plan.makespan_min, bound)
+    status = plan.status  # a model file of the user's own solved to its optimum is optimal if the bound says so
+    if plan.stats.get("own_model_status") == "optimal" and gap is not None and gap <= PROVEN_GAP:
+        status = "optimal"
+    return plan.with_(bound_min=bound, gap=gap, status=status, stats={**plan.stats, "bound_from": name})

@@ -233,7 +233,13 @@ def solve_milp(graph: Graph, solver: SolverConfig, *, instance: str = "", model:
              "warm_start": source, "warm_start_used": started}
     if hasattr(inst, "sym_batch"):
         stats["sym_batch"] = "deactivated" if sym else "active"
-    common = dict(instance=instance, method=method, bound_min=res.bound, solve_seconds=res.seconds,
+    status, bound = res.status, res.bound
+    if not shipped(model) and status in ("optimal", "feasible"):  # the solver's status and bound are the edit's
+        stats.update(own_model_status=status, solver_bound_min=bound)
+        status, bound = "feasible", None
+        notes.append("a model file of your own: the solver's status and bound are its model's (stats), and the "
+                     "plan is timed and bounded for eqs 3-9")
+    common = dict(instance=instance, method=method, bound_min=bound, solve_seconds=res.seconds,
                   solver=solver.name, stats=stats)
     message = "; ".join([res.message] + notes)
     if res.status in ("infeasible", "no_solution"):
@@ -246,7 +252,7 @@ def solve_milp(graph: Graph, solver: SolverConfig, *, instance: str = "", model:
     except ValueError as exc:  # NotWholeRows, or the row models' own sentence
         return no_plan(status="no_solution", message=f"the model's solution is not a set of whole-row routes "
                        f"from the launch point: {exc} (the model keeps rows whole; check your edits)", **common)
-    return make_plan(graph, seqs, status=res.status, message=message, **common)
+    return make_plan(graph, seqs, status=status, message=message, **common)
 
 
 def _start(problem: Problem) -> tuple[list | None, str]:

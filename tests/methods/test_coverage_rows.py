@@ -221,7 +221,8 @@ def edited_rows_model(tmp_path, edit=FORBID_EDIT):
 
 def test_a_model_file_of_your_own_runs_without_sym_batch(tmp_path):
     """Row 0 forbidden to UAV 1 of a twin batch: with sym_batch the edit is infeasible; cppmodel deactivates
-    it for a model file of your own, says so, and proves brute force's optimum."""
+    it for a model file of your own, says so, and proves brute force's optimum (of the edit: the plan
+    is feasible for eqs 3-9, and the solver's optimal status and bound are in stats)."""
     from cppmodel.methods.milp import solve_milp
 
     g, rows = tiny_graph(12, 4, 2, 2)
@@ -230,7 +231,8 @@ def test_a_model_file_of_your_own_runs_without_sym_batch(tmp_path):
     assert kept.status == "infeasible" and kept.stats["sym_batch"] == "active"
     lines = []
     plan = solve_milp(g, SOLVER, model=str(path), say=lines.append)
-    assert plan.status == "optimal" and plan.stats["sym_batch"] == "deactivated"
+    assert plan.stats["own_model_status"] == "optimal" and plan.stats["sym_batch"] == "deactivated"
+    assert plan.status == "feasible" and plan.bound_min is None  # the edit's optimum, not eqs 3-9's
     assert "sym_batch deactivated" in plan.message and any("sym_batch deactivated" in s for s in lines)
     assert plan.makespan_min == pytest.approx(brute_force_without(rows, 2, 2, [(0, 1)]), abs=1e-6)
 
@@ -246,7 +248,7 @@ def test_shipped_models_keep_sym_batch(tmp_path, model, symmetry, state):
     g, _ = tiny_graph(13, 3, 2, 2)
     model = str(edited_rows_model(tmp_path, "")) if model == "copy" else model
     plan = solve_milp(g, SOLVER, model=model, symmetry=symmetry)
-    assert plan.status == "optimal" and plan.stats["sym_batch"] == state
+    assert plan.stats.get("own_model_status", plan.status) == "optimal" and plan.stats["sym_batch"] == state
     assert ("sym_batch deactivated" in plan.message) == (state == "deactivated")
 
 

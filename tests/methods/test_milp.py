@@ -241,7 +241,7 @@ def test_the_solver_is_told_whether_the_start_is_feasible(monkeypatch, tmp_path)
                       + "\nmodel.no_row_0_for_uav_1 = pyo.Constraint(rule=lambda m: m.z[0, 1] == 0)\n")
     plan = solve_milp(g, CFG, model=str(edited), start=start)
     assert calls[-1]["warm_start"] is False and plan.stats["warm_start_used"] is False
-    assert plan.status == "optimal" and 0 not in plan.uavs[0].rows
+    assert plan.stats["own_model_status"] == "optimal" and 0 not in plan.uavs[0].rows
     assert "breaks the model's constraints" in plan.message
 
 
@@ -363,3 +363,33 @@ def test_a_proven_milp_keeps_its_solver_bound():
     assert plan.status == "optimal" and plan.stats["bound_from"] == "solver"
     assert "solver_bound_min" not in plan.stats
     assert plan.bound_min == pytest.approx(solve_exact(graph_of(inst)).makespan_min, rel=1e-5)
+
+
+def test_a_model_of_your_own_is_judged_for_eqs_3_9(tmp_path):
+    """An edit that drops eq 3's delay: its solver says optimal at its own objective, but the plan's
+    real makespan (timed with the delays) is above exact's optimum, so the plan is feasible with the
+    DP's optimum as its bound; an edit that adds a constraint keeps its solver's bound in stats only
+    (above the optimum, it bounds the edit, not eqs 3-9). A copy left as it is proves optimal."""
+    from conftest import ROOT
+    from cppmodel import pipeline
+    from cppmodel.area.reader import load_instance
+    from cppmodel.config import Config
+
+    inst = load_instance(ROOT / "instances" / "printed" / "hongxiu_printed.toml").with_fleet(3, 1)
+    best = pipeline.run(inst, "exact").plan.makespan_min
+    text = (ROOT / "models" / "coverage_rows.py").read_text()
+    arcs = (ROOT / "models" / "coverage.py").read_text()
+    cases = {"nodelay": arcs.replace("flight(m, k) + m.t_s * math.ceil(k / m.O) * launched(m, k)", "flight(m, k)"),
+             "forced": text + "\nmodel.forced = pyo.Constraint(rule=lambda m: m.z[0, 2] == 1)\n", "copy": text}
+    assert cases["nodelay"] != arcs
+    got = {}
+    for name, body in cases.items():
+        path = tmp_path / f"{name}.py"
+        path.write_text(body)
+        cfg = Config(sections={"milp": {"model": str(path)}})
+        got[name] = pipeline.run(inst, "milp", cfg).plan
+    nodelay, forced, copy = got["nodelay"], got["forced"], got["copy"]
+    assert nodelay.stats["own_model_status"] == "optimal" and nodelay.status == "feasible"
+    assert nodelay.makespan_min > best + 1e-6 and nodelay.bound_min == pytest.approx(best)
+    assert forced.stats["solver_bound_min"] is not None and forced.bound_min <= best * (1 + 1e-9)
+    assert copy.status == "optimal" and copy.makespan_min == pytest.approx(best) and copy.gap == 0
