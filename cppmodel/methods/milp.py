@@ -167,7 +167,8 @@ def _instance(am, data: dict, model: str):
 
 
 def _set_start(inst, graph: Graph, fam: str, solver: SolverConfig, start, cutoff: bool):
-    """Apply the warm start: (solver with the time left, whether a start was set, its source, notes)."""
+    """Apply the warm start: (solver with the time left, whether a start was set, its source, notes,
+    the start's sequences or None)."""
     from cppmodel.modeling import rowmodel
 
     source = "given"
@@ -176,13 +177,13 @@ def _set_start(inst, graph: Graph, fam: str, solver: SolverConfig, start, cutoff
         start, source = start(fam, solver.time_limit_s)
         solver = replace(solver, time_limit_s=max(0.1, solver.time_limit_s - (time.perf_counter() - t0)))
     if start is None:
-        return solver, False, "none", []
+        return solver, False, "none", [], None
     if fam == "arcs":
         warm_start(inst, graph, start)
-        return solver, True, source, [f"warm start from {source}'s plan"]
+        return solver, True, source, [f"warm start from {source}'s plan"], start
     ok = rowmodel.warm_start(inst, graph, start, cutoff=cutoff)
     note = f"warm start from {source}'s plan" + ("" if ok else ", which breaks the model's constraints: not used")
-    return solver, ok, source, [note]
+    return solver, ok, source, [note], start if ok else None
 
 
 def solve_milp(graph: Graph, solver: SolverConfig, *, instance: str = "", model: str = "coverage",
@@ -224,13 +225,16 @@ def solve_milp(graph: Graph, solver: SolverConfig, *, instance: str = "", model:
                                "method auto on this size)")
     solver = replace(solver, time_limit_s=solver.time_limit_s - build)
     sym = symmetry_note(inst, model, symmetry, method)
-    solver, started, source, notes = _set_start(inst, graph, fam, solver, start, cutoff)
+    solver, started, source, notes, seqs0 = _set_start(inst, graph, fam, solver, start, cutoff)
     notes = [sym] * bool(sym) + notes
     for note in notes:
         (say or (lambda line: None))(f"{method}: {note}")
     res = solve(inst, solver, warm_start=started)
+    if started and not res.warm_started:  # glpk takes no start through Pyomo
+        notes = [n for n in notes if not n.startswith("warm start from")] + [
+            f"solver '{solver.name}' takes no warm start: {source}'s plan was not handed to it"]
     stats = {"build_seconds": build, "nodes": res.nodes, "solver_message": res.message, "model": model,
-             "warm_start": source, "warm_start_used": started}
+             "warm_start": source, "warm_start_used": started and res.warm_started}
     if hasattr(inst, "sym_batch"):
         stats["sym_batch"] = "deactivated" if sym else "active"
     status, bound = res.status, res.bound
@@ -242,6 +246,9 @@ def solve_milp(graph: Graph, solver: SolverConfig, *, instance: str = "", model:
     common = dict(instance=instance, method=method, bound_min=bound, solve_seconds=res.seconds,
                   solver=solver.name, stats=stats)
     message = "; ".join([res.message] + notes)
+    if res.status == "no_solution" and seqs0 is not None:  # the model holds the start (its cutoff too): fly it
+        return make_plan(graph, seqs0, status="feasible", message=f"{res.message}: the solver found no incumbent, "
+                         f"so the plan is the warm start's ({source})" + "".join(f"; {n}" for n in notes), **common)
     if res.status in ("infeasible", "no_solution"):
         if res.status == "infeasible" and graph.max_flight_time_min is not None:
             message = "; ".join([f"the model is infeasible: no split of the rows keeps every UAV within "

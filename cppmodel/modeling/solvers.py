@@ -19,13 +19,13 @@ import logging
 import math
 import sys
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 from cppmodel.config import SolverConfig
 from cppmodel.errors import InputError, SolverUnavailable
 
 # time-limit option names of common solvers on Pyomo's legacy interface
-_TIME_LIMIT_OPTION = {"cbc": "sec", "glpk": "tmlim", "gurobi": "TimeLimit", "gurobi_direct": "TimeLimit",
+_TIME_LIMIT_OPTION = {"cbc": "sec", "_cbc_shell": "sec", "appsi_cbc": "sec", "glpk": "tmlim", "gurobi": "TimeLimit", "gurobi_direct": "TimeLimit",
                       "cplex": "timelimit", "cplex_direct": "timelimit", "scip": "limits/time",
                       "appsi_highs": "time_limit", "xpress": "maxtime", "mosek": "dparam.optimizer_max_time"}
 _GAP_OPTION = {"cbc": "ratioGap", "glpk": "mipgap", "gurobi": "MIPGap", "gurobi_direct": "MIPGap",
@@ -43,6 +43,7 @@ class SolveResult:
     seconds: float
     nodes: int | None = None
     message: str = ""
+    warm_started: bool = False  # the start was handed to the solver
 
 
 def check_solver(cfg: SolverConfig, flag: str = "solver.name") -> None:
@@ -95,8 +96,8 @@ def solve(m, cfg: SolverConfig, *, warm_start: bool = False) -> SolveResult:
     check_solver(cfg)
     with _logs_to_stderr():
         if cfg.name == "highs":
-            return _solve_highs(m, cfg, warm_start)
-        return _solve_legacy(m, cfg)
+            return replace(_solve_highs(m, cfg, warm_start), warm_started=warm_start)
+        return _solve_legacy(m, cfg, warm_start)
 
 
 @contextlib.contextmanager
@@ -209,11 +210,13 @@ def check_options(cfg: SolverConfig, path: str = "<config>") -> None:
                              f"takes for {name}.")
 
 
-def _solve_legacy(m, cfg: SolverConfig) -> SolveResult:
+def _solve_legacy(m, cfg: SolverConfig, warm_start: bool = False) -> SolveResult:
     import pyomo.environ as pyo
-    from pyomo.opt import SolutionStatus, TerminationCondition as TC
 
     opt = pyo.SolverFactory(cfg.name)
+    capable = getattr(opt, "warm_start_capable", None)
+    warm = bool(warm_start and callable(capable) and capable())  # glpk takes none: the start is not handed over
+    extra = {"warmstart": True} if warm else {}
     options = dict(cfg.options)
     if cfg.name in _TIME_LIMIT_OPTION:
         limit = cfg.time_limit_s
@@ -224,11 +227,23 @@ def _solve_legacy(m, cfg: SolverConfig) -> SolveResult:
         options.setdefault(_GAP_OPTION[cfg.name], cfg.mip_gap)
     t0 = time.perf_counter()
     try:
-        results = opt.solve(m, load_solutions=False, tee=cfg.tee, options=options)
+        results = opt.solve(m, load_solutions=False, tee=cfg.tee, options=options, **extra)
     except Exception as exc:  # noqa: BLE001
         return SolveResult("no_solution", None, None, None, time.perf_counter() - t0, None,
                            f"solver '{cfg.name}' failed: {exc}")
-    secs = time.perf_counter() - t0
+    res = _legacy_result(m, results, time.perf_counter() - t0, warm)
+    if cfg.name not in _TIME_LIMIT_OPTION:  # said with whatever came of the solve
+        res = replace(res, message=f"{res.message}; cppmodel knows no time-limit option of solver '{cfg.name}', "
+                      f"so the {cfg.time_limit_s:g} s limit was not passed on (give the solver's own in "
+                      "[solver.options])")
+    return res
+
+
+def _legacy_result(m, results, secs: float, warm: bool) -> SolveResult:
+    """A Pyomo results object (its solution not yet loaded) in the vocabulary of :class:`SolveResult`."""
+    import pyomo.environ as pyo
+    from pyomo.opt import SolutionStatus, TerminationCondition as TC
+
     tc = results.solver.termination_condition
     if tc in (TC.infeasible, TC.infeasibleOrUnbounded):
         return SolveResult("infeasible", None, None, None, secs, None, "the model is infeasible")
@@ -249,4 +264,4 @@ def _solve_legacy(m, cfg: SolverConfig) -> SolveResult:
     if tc == TC.optimal and bound is None:
         bound = obj
     gap = _gap(obj, bound)
-    return SolveResult(_status(tc == TC.optimal, gap), obj, bound, gap, secs, None, str(tc))
+    return SolveResult(_status(tc == TC.optimal, gap), obj, bound, gap, secs, None, str(tc), warm)

@@ -73,3 +73,45 @@ def test_solver_errors_do_not_spoil_the_json(tmp_path):
     cfg.write_text('[solver]\nname = "glpk"\n[solver.options]\nnonsense = 1\n')
     d, proc = cli_json("solve", DATA / "tiny_rows3.toml", "--method", "milp", "--config", cfg)
     assert d["status"] == "no_solution" and proc.returncode == 1
+
+
+@pytest.mark.parametrize("name", SOLVERS)
+def test_swapped_solver_is_handed_the_warm_start_if_it_takes_one(name):
+    """cbc takes a warm start through Pyomo and glpk none: the stats say whether it was handed over
+    (warm_start_used was true for both), and glpk's message says it was not."""
+    g = graph_of(load_instance(DATA / "tiny_rows6_3uav.toml"))
+    start = solve_exact(g).sequences()
+    plan = solve_milp(g, SolverConfig(name=name, time_limit_s=30), model="coverage_rows", start=start)
+    assert plan.stats["warm_start_used"] is (name == "cbc")
+    assert ("takes no warm start" in plan.message) is (name == "glpk")
+    assert plan.makespan_min == pytest.approx(solve_exact(g).makespan_min, abs=1e-6)
+
+
+def test_no_incumbent_with_a_warm_start_flies_the_start(monkeypatch):
+    """A solver that stops without an incumbent while the model holds a warm start: the plan is the
+    start (feasible, said so), not no_solution."""
+    import cppmodel.methods.milp as milp
+    from cppmodel.modeling.solvers import SolveResult
+
+    g = graph_of(load_instance(DATA / "tiny_rows6_3uav.toml"))
+    best = solve_exact(g)
+    monkeypatch.setattr(milp, "solve", lambda inst, cfg, **kw: SolveResult("no_solution", None, None, None, 1.0,
+                                                                           message="no incumbent (maxTimeLimit)"))
+    plan = solve_milp(g, SolverConfig(time_limit_s=5), model="coverage_rows", start=best.sequences())
+    assert plan.status == "feasible" and "the plan is the warm start's (given)" in plan.message
+    assert plan.makespan_min == pytest.approx(best.makespan_min, abs=1e-9)
+    plan = solve_milp(g, SolverConfig(time_limit_s=5), model="coverage_rows")
+    assert plan.status == "no_solution"
+
+
+@pytest.mark.skipif(shutil.which("cbc") is None, reason="cbc not installed")
+def test_a_solver_without_a_known_time_limit_option_says_so(monkeypatch):
+    """A solver name whose time-limit option cppmodel does not know (appsi_cbc ran past --time-limit 2
+    for 40 s, silently): the limit cannot be passed on, and the plan's message says so."""
+    import cppmodel.modeling.solvers as solvers
+
+    g = graph_of(load_instance(DATA / "tiny_rows3.toml"))
+    assert "not passed on" not in solve_milp(g, SolverConfig(name="cbc", time_limit_s=30)).message
+    monkeypatch.setattr(solvers, "_TIME_LIMIT_OPTION", {k: v for k, v in solvers._TIME_LIMIT_OPTION.items() if k != "cbc"})
+    plan = solve_milp(g, SolverConfig(name="cbc", time_limit_s=30))
+    assert plan.status == "optimal" and "knows no time-limit option of solver 'cbc'" in plan.message
