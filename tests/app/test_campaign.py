@@ -370,3 +370,37 @@ def test_a_model_path_in_a_config_file_is_relative_to_it(tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
     cfg = load_config(Path("m") / "c.toml")
     assert Path(cfg.sections["milp"]["model"]).resolve() == (tmp_path / "m" / "rows.py").resolve()
+
+
+def test_bench_out_that_cannot_be_a_folder_is_one_sentence(grid, tmp_path, capsys):
+    """bench --out naming a file, or a folder under a file: exit 2, one sentence, before any task (a
+    FileExistsError traceback and exit 1 before)."""
+    from cppmodel.app.cli import main
+
+    afile = tmp_path / "afile"
+    afile.write_text("x")
+    for out in (afile, afile / "sub"):
+        assert main(["bench", str(grid), "--out", str(out), "--quiet"]) == 2
+        err = capsys.readouterr().err.strip()
+        assert "--out" in err and len(err.splitlines()) == 1 and "Traceback" not in err
+
+
+def test_a_cut_short_task_file_is_one_sentence(campaign, tmp_path):
+    """A task file cut short, one without its row, or a manifest cut short: bench report and a resumed
+    run say which file in one sentence (a JSONDecodeError or KeyError traceback before)."""
+    from cppmodel.app.campaign.engine import _done
+
+    out, _, tasks = campaign
+    copy = tmp_path / "c"
+    shutil.copytree(out, copy)
+    first = sorted((copy / "tasks").glob("*.json"))[0]
+    for text in (first.read_text()[:40], '{"key": "x"}'):
+        first.write_text(text)
+        with pytest.raises(InputError, match="not a finished task's file"):
+            report(copy)
+        with pytest.raises(InputError, match=first.name):
+            _done(first, ("error",))
+    shutil.copy(out / "tasks" / first.name, first)
+    (copy / "campaign.json").write_text('{"keys": [1')
+    with pytest.raises(InputError, match="not a campaign's manifest"):
+        report(copy)

@@ -38,6 +38,7 @@ def cmd_bench(args: argparse.Namespace) -> int:
     from cppmodel.app.campaign.engine import run_campaign
     from cppmodel.app.campaign.grid import expand_grid
     from cppmodel.app.campaign.report import report
+    from cppmodel.app.io import check_output_dir
 
     if args.grid == "report":
         if args.dir is None:
@@ -48,6 +49,7 @@ def cmd_bench(args: argparse.Namespace) -> int:
         raise InputError("bench takes one grid file and --out DIR (the campaign folder, created or resumed).")
     if args.seed is not None and args.seed < 0:
         raise InputError(f"--seed must be a non-negative integer, got {args.seed}.")
+    check_output_dir(args.out, "--out")
     tasks = expand_grid(args.grid, args.out, config=args.config, seeds=None if args.seed is None else [args.seed])
     run_campaign(tasks, args.out, workers=args.workers, scheduler=args.scheduler, quiet=args.quiet,
                  timeout_s=args.timeout, retry=tuple(args.retry))

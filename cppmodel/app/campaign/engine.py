@@ -90,7 +90,19 @@ def run_campaign(tasks: list[Task], out_dir: str | os.PathLike[str], *, workers:
 def _done(task_file: Path, retry: tuple[str, ...]) -> bool:
     if not task_file.is_file():
         return False
-    return not retry or json.loads(task_file.read_text(encoding="utf-8"))["row"]["status"] not in retry
+    return not retry or _task_row(task_file)["status"] not in retry
+
+
+def _task_row(task_file: Path) -> dict:
+    """The row of a finished task's file; a file that is not one (cut short, edited) in one sentence."""
+    try:
+        row = json.loads(task_file.read_text(encoding="utf-8"))["row"]
+        if isinstance(row, dict) and "status" in row:
+            return row
+    except (OSError, UnicodeDecodeError, ValueError, KeyError, TypeError):
+        pass
+    raise InputError(f"{task_file}: not a finished task's file (its JSON is cut short or has no row); delete it "
+                     "and run the campaign again to redo that task.")
 
 
 def _read(path: str) -> bytes:
@@ -185,13 +197,23 @@ def assemble(out_dir: str | os.PathLike[str]) -> pd.DataFrame:
     manifest, tasks = out / "campaign.json", out / "tasks"
     if not manifest.is_file() and not tasks.is_dir():
         raise InputError(f"{out}: not a campaign folder (it has neither campaign.json nor tasks/).")
-    keys = (json.loads(manifest.read_text(encoding="utf-8"))["keys"] if manifest.is_file()
-            else sorted(p.stem for p in tasks.glob("*.json")))
-    rows = [json.loads((tasks / f"{k}.json").read_text(encoding="utf-8"))["row"]
-            for k in keys if (tasks / f"{k}.json").is_file()]
+    keys = _manifest_keys(manifest) if manifest.is_file() else sorted(p.stem for p in tasks.glob("*.json"))
+    rows = [_task_row(tasks / f"{k}.json") for k in keys if (tasks / f"{k}.json").is_file()]
     frame = pd.DataFrame(rows, columns=COLUMNS).astype({c: "Int64" for c in ("uavs", "operators", "seed", "rows")})
     library().write_csv(out / "results.csv", frame)
     return frame
+
+
+def _manifest_keys(manifest: Path) -> list[str]:
+    """The task keys of ``campaign.json``, in order; a file that is not one in one sentence."""
+    try:
+        keys = json.loads(manifest.read_text(encoding="utf-8"))["keys"]
+        if isinstance(keys, list) and all(isinstance(k, str) for k in keys):
+            return keys
+    except (OSError, UnicodeDecodeError, ValueError, KeyError, TypeError):
+        pass
+    raise InputError(f"{manifest}: not a campaign's manifest (its JSON is cut short or has no list of keys); "
+                     "delete it and run the campaign again (finished tasks are kept).")
 
 
 def read_plan(out_dir: str | os.PathLike[str], key: str) -> dict | None:
