@@ -6,7 +6,10 @@ function here; each returns the exit status (0 a plan or a file, 1 no plan, 2 ba
 
 from __future__ import annotations
 
+import contextlib
+import io
 import json
+import os
 import sys
 from pathlib import Path
 
@@ -102,8 +105,9 @@ def cmd_solve(args) -> int:
         _export_preflight(args, inst, origin)
     _names_fit(args, inst)
     progress = None if args.quiet else _progress
-    result = run(inst, args.method, cfg, seed=args.seed, model=args.model, time_limit_s=args.time_limit,
-                 iterations=args.iterations, progress=progress)
+    with _stdout_on_stderr(args.json):  # stdout is the JSON's alone: a solver's log or Pyomo's warnings go aside
+        result = run(inst, args.method, cfg, seed=args.seed, model=args.model, time_limit_s=args.time_limit,
+                     iterations=args.iterations, progress=progress)
     d = plan_dict(result)
     _write_solve_outputs(args, inst, result, d, origin)
     if args.json:
@@ -111,6 +115,29 @@ def cmd_solve(args) -> int:
     else:
         print(summary(result))
     return 0 if result.plan.has_routes else 1
+
+
+@contextlib.contextmanager
+def _stdout_on_stderr(on: bool):
+    """While on, what is written to the process's stdout (file descriptor 1: a solver's log with
+    ``[solver] tee``, Pyomo's warnings as it loads or builds a model file) goes to stderr instead. The
+    descriptor is moved, not ``sys.stdout``, which Pyomo's TeeStream holds (it deadlocks if replaced)."""
+    try:
+        fd = sys.stdout.fileno() if on else None
+    except (AttributeError, OSError, io.UnsupportedOperation):
+        fd = None  # stdout is no file (captured in-process): nothing else writes to it
+    if fd is None:
+        yield
+        return
+    sys.stdout.flush()
+    saved = os.dup(fd)
+    try:
+        os.dup2(sys.stderr.fileno(), fd)
+        yield
+    finally:
+        sys.stdout.flush()
+        os.dup2(saved, fd)
+        os.close(saved)
 
 
 def _out_stem(args, inst) -> str:

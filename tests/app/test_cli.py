@@ -302,3 +302,19 @@ def test_turning_points_of_a_lonlat_plan_keep_their_precision(tmp_path):
     route = [p for u in d["uavs"] for p in u["route"][1:-1] if p != d["launch"]]
     assert len(tp) == len(route)
     assert max(max(abs(x - p[0]), abs(y - p[1])) for x, y, p in zip(tp.x, tp.y, route)) <= 6e-10
+
+
+def test_json_stdout_is_the_json_alone_whatever_the_solver_prints(tmp_path):
+    """solve --json with [solver] tee = true (HiGHS's log), and with a model file that makes Pyomo warn
+    as it is built: stdout is one JSON object, the log and the warning go to stderr."""
+    from conftest import ROOT, cli_json
+
+    (tmp_path / "tee.toml").write_text("[solver]\ntee = true\n")
+    d, proc = cli_json("solve", DATA / "tiny_rows3.toml", "--method", "milp", "--config", tmp_path / "tee.toml",
+                       "--quiet")
+    assert d["status"] == "optimal" and "HiGHS" in proc.stderr
+    model = tmp_path / "twice.py"
+    model.write_text((ROOT / "models" / "coverage.py").read_text()
+                     + "\nmodel.eq9_fleet_size = pyo.Constraint(rule=eq9_fleet_size_rule)\n")
+    d, proc = cli_json("solve", DATA / "tiny_rows3.toml", "--method", "milp", "--model", model, "--quiet")
+    assert d["status"] in ("optimal", "feasible") and "Implicitly replacing" in proc.stderr
