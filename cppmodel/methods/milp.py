@@ -154,8 +154,13 @@ BUILD_RATE = 1e5  # X variables Pyomo creates per second, about 3x what was meas
 
 
 def _instance(am, data: dict, model: str):
+    import pyomo.environ as pyo
+
+    if not isinstance(am, pyo.AbstractModel):
+        raise InputError(f"model '{model}': its 'model' is a {type(am).__name__}, not a pyomo AbstractModel; "
+                         "cppmodel gives the model its data (start from models/coverage.py).")
     try:
-        return am.create_instance(data)
+        inst = am.create_instance(data)
     except Exception as exc:  # noqa: BLE001 - an edited model that does not fit the data
         cause = exc
         while cause is not None:  # Pyomo wraps a Ctrl-C while it builds: that is no bad model
@@ -164,6 +169,24 @@ def _instance(am, data: dict, model: str):
             cause = cause.__cause__ or cause.__context__
         first = str(exc).strip().splitlines()[0] if str(exc).strip() else ""
         raise InputError(f"model '{model}' does not accept cppmodel's data ({type(exc).__name__}: {first}).") from None
+    if not shipped(model):  # the shipped models are linear with one objective
+        _check_linear(inst, model)
+    return inst
+
+
+def _check_linear(inst, model: str) -> None:
+    """A model file cppmodel can hand to a MILP solver: one active objective, every expression linear."""
+    import pyomo.environ as pyo
+
+    objectives = list(inst.component_data_objects(pyo.Objective, active=True))
+    if len(objectives) != 1:
+        raise InputError(f"model '{model}' has {len(objectives)} active objectives; it needs one (eq 3's "
+                         "makespan: model.makespan = Objective(expr=model.T)).")
+    for c in [*objectives, *inst.component_data_objects(pyo.Constraint, active=True)]:
+        degree = c.expr.polynomial_degree() if hasattr(c, "expr") else None
+        if degree is None or degree > 1:
+            raise InputError(f"model '{model}': {c.name} is not linear (degree {degree}); a MILP solver takes "
+                             "linear objectives and constraints only.")
 
 
 def _set_start(inst, graph: Graph, fam: str, solver: SolverConfig, start, cutoff: bool):

@@ -393,3 +393,23 @@ def test_a_model_of_your_own_is_judged_for_eqs_3_9(tmp_path):
     assert nodelay.makespan_min > best + 1e-6 and nodelay.bound_min == pytest.approx(best)
     assert forced.stats["solver_bound_min"] is not None and forced.bound_min <= best * (1 + 1e-9)
     assert copy.status == "optimal" and copy.makespan_min == pytest.approx(best) and copy.gap == 0
+
+
+@pytest.mark.parametrize("edit, phrase", [
+    ("\nmodel.del_component(model.makespan)\n", "0 active objectives"),
+    ("\nmodel.second = pyo.Objective(expr=model.T)\n", "2 active objectives"),
+    ("\nmodel.square = pyo.Constraint(rule=lambda m: m.T * m.T >= 1)\n", "square is not linear"),
+    ("\nc = pyo.ConcreteModel()\nc.X = pyo.Var([1])\nc.o = pyo.Objective(expr=c.X[1])\nmodel = c\n",
+     "not a pyomo AbstractModel"),
+])
+def test_a_model_file_a_milp_solver_cannot_take_is_bad_input(tmp_path, edit, phrase):
+    """No objective, two, a nonlinear constraint, a ConcreteModel: one sentence (exit 2), not a solver's
+    'no incumbent' after a minute or 'HiGHS failed' (exit 1)."""
+    from conftest import ROOT, DATA
+    from cppmodel.area.reader import load_instance
+
+    path = tmp_path / "m.py"
+    path.write_text((ROOT / "models" / "coverage_rows.py").read_text() + edit)
+    g = graph_of(load_instance(DATA / "tiny_rows3.toml"))
+    with pytest.raises(InputError, match=phrase):
+        solve_milp(g, CFG, model=str(path))
