@@ -102,12 +102,13 @@ def _file(path: Path, t: Table, key: str) -> Path:
     return f
 
 
-def load_grid(path: str | Path) -> dict:
+def load_grid(path: str | Path, default_baseline: str | None = "priority") -> dict:
     """Validate an experiment grid file.
 
     Returns a dict: ``fleets`` ({(uavs, operators): methods}, one run per fleet and
     method, the baseline first), ``seeds``, ``baseline``, ``islands`` and
-    ``paper_fleets`` (the fleet list, without the sweep).
+    ``paper_fleets`` (the fleet list, without the sweep). A grid without ``baseline`` takes
+    ``default_baseline`` (eq 12's T_0 of ``reproduce``); None adds no method of its own.
     """
     path = Path(path)
     g = Table(read_toml(path, "grid"), str(path)).only(("methods", "seeds", "baseline", "fleets", "sweep", "islands"))
@@ -115,8 +116,8 @@ def load_grid(path: str | Path) -> dict:
     seeds = g.get("seeds", [0])
     if not isinstance(seeds, list) or not all(isinstance(s, int) and not isinstance(s, bool) and s >= 0 for s in seeds):
         raise g.fail("seeds", "must be a list of non-negative integers")
-    baseline = g.get("baseline", "priority")
-    if baseline not in NAMES:
+    baseline = g.get("baseline", default_baseline)
+    if baseline is not None and baseline not in NAMES:
         raise g.fail("baseline", f"must be a method from {', '.join(NAMES)}")
     runs = _runs(g, methods)
     islands = g.get("islands")
@@ -128,7 +129,7 @@ def load_grid(path: str | Path) -> dict:
         cur = merged.setdefault((u, o), [])
         cur += [m for m in ms if m not in cur]
     for ms in merged.values():
-        if baseline not in ms:
+        if baseline is not None and baseline not in ms:
             ms.insert(0, baseline)
     n_fleets = len(g.tables("fleets", ""))
     return {"fleets": merged, "seeds": seeds, "baseline": baseline, "islands": isl,

@@ -404,3 +404,22 @@ def test_a_cut_short_task_file_is_one_sentence(campaign, tmp_path):
     (copy / "campaign.json").write_text('{"keys": [1')
     with pytest.raises(InputError, match="not a campaign's manifest"):
         report(copy)
+
+
+def test_a_grid_without_baseline_runs_only_its_methods(tmp_path):
+    """A campaign grid without baseline runs the methods it names (gd alone ran priority too); with
+    baseline, that method runs on every fleet as in reproduce."""
+    p = tmp_path / "g.toml"
+    body = f'seeds = [0, 1]\n[[fleets]]\nuavs = 2\noperators = 1\n[[islands]]\nname = "a"\ninstance = "{DATA / "tiny_rows3.toml"}"\n'
+    p.write_text('methods = ["gd"]\n' + body)
+    assert {t.method for t in expand_grid(p, tmp_path)} == {"gd"} and len(expand_grid(p, tmp_path)) == 2
+    p.write_text('methods = ["gd"]\nbaseline = "exact"\n' + body)
+    assert sorted(t.method for t in expand_grid(p, tmp_path)) == ["exact", "gd", "gd"]
+
+
+def test_a_grid_that_gives_no_task_says_so(tmp_path):
+    """No [[fleets]]: the grid expanded to no task and the campaign ran nothing, silently."""
+    p = tmp_path / "g.toml"
+    p.write_text(f'methods = ["gd"]\n[[islands]]\nname = "a"\ninstance = "{DATA / "tiny_rows3.toml"}"\n')
+    with pytest.raises(InputError, match="gives no task"):
+        expand_grid(p, tmp_path)

@@ -66,6 +66,9 @@ def expand_grid(path: str | Path, out_dir: str | Path | None = None, *, config: 
                     tasks += [Task(str(isl["instance"]), m.name, u, o, s, _merge(d, params.get(m.name, {})), name,
                                    isl["name"], str(isl["instance_key"]), isl.get("family", ""))
                               for name, d in configs]
+    if not tasks:
+        raise InputError(f"{path}: the grid gives no task: it needs [[fleets]] (or a sweep) and a method that "
+                         "fits its instances (those that need targets run only where there are some).")
     for name, d in configs:  # a named solver is checked before any work
         if any(t.config_name == name and lib.registry.get(t.method).uses_solver for t in tasks):
             lib.check_solver(lib.parse_config(d, name, lib.registry.SECTIONS).solver, f"solver.name of {name}")
@@ -142,7 +145,7 @@ def _load_grid(path: Path, data: dict, families: list[dict]) -> dict:
     """``load_grid`` of the grid's own keys (a temporary copy), the generated instances as islands."""
     lib = library()
     if set(data) <= set(GRID_KEYS):
-        return lib.load_grid(path)
+        return lib.load_grid(path, None)  # a campaign runs the methods it names: no default baseline
     own = data.get("islands", [])
     islands = own if not isinstance(own, list) else [  # not a list: load_grid says what it must be
         {**t, "instance": str(path.resolve().parent / t["instance"])}
@@ -153,7 +156,7 @@ def _load_grid(path: Path, data: dict, families: list[dict]) -> dict:
         p = Path(tmp) / path.name
         p.write_text(toml_doc(sub), encoding="utf-8")
         try:
-            grid = lib.load_grid(p)
+            grid = lib.load_grid(p, None)
         except InputError as exc:  # its message names the grid the user wrote
             raise InputError(str(exc).replace(str(p), str(path))) from None
     for isl, t in zip(grid["islands"], own):
