@@ -17,6 +17,7 @@ from __future__ import annotations
 import contextlib
 import logging
 import math
+import subprocess
 import sys
 import time
 from dataclasses import dataclass, replace
@@ -28,6 +29,8 @@ from cppmodel.errors import InputError, SolverUnavailable
 _TIME_LIMIT_OPTION = {"cbc": "sec", "_cbc_shell": "sec", "appsi_cbc": "sec", "glpk": "tmlim", "gurobi": "TimeLimit", "gurobi_direct": "TimeLimit",
                       "cplex": "timelimit", "cplex_direct": "timelimit", "scip": "limits/time",
                       "appsi_highs": "time_limit", "xpress": "maxtime", "mosek": "dparam.optimizer_max_time"}
+_STOPPED_AT_THE_LIMIT = ("cbc", "_cbc_shell")  # cbc's root LP does not look at -sec; Pyomo stops the program
+# (glpk's shell would pass the limit again, as a whole number of seconds it must be, and glpsol keeps tmlim)
 _GAP_OPTION = {"cbc": "ratioGap", "glpk": "mipgap", "gurobi": "MIPGap", "gurobi_direct": "MIPGap",
                "cplex": "mipgap", "cplex_direct": "mipgap", "scip": "limits/gap", "appsi_highs": "mip_rel_gap"}
 
@@ -217,6 +220,8 @@ def _solve_legacy(m, cfg: SolverConfig, warm_start: bool = False) -> SolveResult
     capable = getattr(opt, "warm_start_capable", None)
     warm = bool(warm_start and callable(capable) and capable())  # glpk takes none: the start is not handed over
     extra = {"warmstart": True} if warm else {}
+    if cfg.name in _STOPPED_AT_THE_LIMIT:  # the program is stopped if it outlives the limit (+1 s)
+        extra["timelimit"] = cfg.time_limit_s
     options = dict(cfg.options)
     if cfg.name in _TIME_LIMIT_OPTION:
         limit = cfg.time_limit_s
@@ -228,6 +233,10 @@ def _solve_legacy(m, cfg: SolverConfig, warm_start: bool = False) -> SolveResult
     t0 = time.perf_counter()
     try:
         results = opt.solve(m, load_solutions=False, tee=cfg.tee, options=options, **extra)
+    except subprocess.TimeoutExpired:  # cbc's root LP does not look at its -sec
+        return SolveResult("no_solution", None, None, None, time.perf_counter() - t0, None,
+                           f"solver '{cfg.name}' ran past the time limit ({cfg.time_limit_s:.3g} s left for it) "
+                           "and was stopped (no incumbent)")
     except Exception as exc:  # noqa: BLE001
         return SolveResult("no_solution", None, None, None, time.perf_counter() - t0, None,
                            f"solver '{cfg.name}' failed: {exc}")

@@ -115,3 +115,24 @@ def test_a_solver_without_a_known_time_limit_option_says_so(monkeypatch):
     monkeypatch.setattr(solvers, "_TIME_LIMIT_OPTION", {k: v for k, v in solvers._TIME_LIMIT_OPTION.items() if k != "cbc"})
     plan = solve_milp(g, SolverConfig(name="cbc", time_limit_s=30))
     assert plan.status == "optimal" and "knows no time-limit option of solver 'cbc'" in plan.message
+
+
+@pytest.mark.skipif(shutil.which("cbc") is None, reason="cbc not installed")
+def test_a_solver_program_that_outlives_the_limit_is_stopped(monkeypatch):
+    """cbc's root LP does not look at its -sec (14-21 s for --time-limit 2): Pyomo runs the program
+    with the time limit (and its 1 s of grace), and one that outlives it is no_solution, said so."""
+    import subprocess
+
+    import pyomo.opt.solver.shellcmd as shellcmd
+
+    asked = []
+
+    def too_long(cmd, **kw):
+        asked.append(kw.get("timeout"))
+        raise subprocess.TimeoutExpired(cmd, kw.get("timeout"))
+
+    monkeypatch.setattr(shellcmd.subprocess, "run", too_long)
+    g = graph_of(load_instance(DATA / "tiny_rows3.toml"))
+    plan = solve_milp(g, SolverConfig(name="cbc", time_limit_s=7))
+    assert plan.status == "no_solution" and "ran past the time limit" in plan.message
+    assert asked and 7 < asked[0] <= 7 + 2
