@@ -423,3 +423,14 @@ def test_a_grid_that_gives_no_task_says_so(tmp_path):
     p.write_text(f'methods = ["gd"]\n[[islands]]\nname = "a"\ninstance = "{DATA / "tiny_rows3.toml"}"\n')
     with pytest.raises(InputError, match="gives no task"):
         expand_grid(p, tmp_path)
+
+
+def test_report_on_a_results_csv_cut_short(campaign, tmp_path):
+    """A lone results.csv whose last row is cut short (half a line): one sentence naming the row, not a
+    summary with a task of no result (exit 0 before)."""
+    out, _, _ = campaign
+    text = (out / "results.csv").read_text()
+    lines = text.splitlines()
+    (tmp_path / "results.csv").write_text("\n".join(lines[:-1] + [lines[-1][:30]]) + "\n")
+    with pytest.raises(InputError, match=f"row {len(lines)} has no key"):
+        report(tmp_path)

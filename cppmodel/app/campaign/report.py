@@ -44,6 +44,10 @@ def _read_results(path: Path) -> pd.DataFrame:
     missing = [c for c in COLUMNS if c not in frame.columns]
     if missing:
         raise InputError(f"{path}: not a campaign's results.csv: the columns {', '.join(missing)} are missing.")
+    cut = frame.index[frame[["key", "status", "instance", "method"]].isna().any(axis=1)]
+    if len(cut):  # a row cut short (a copy interrupted) would be reported as a task of no result
+        raise InputError(f"{path}: not a whole campaign's results.csv: row {int(cut[0]) + 2} has no key, status, "
+                         "instance or method (cut short?); assemble it again from the campaign folder.")
     return frame
 
 
