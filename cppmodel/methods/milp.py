@@ -234,7 +234,7 @@ def solve_milp(graph: Graph, solver: SolverConfig, *, instance: str = "", model:
             return no_plan(instance=instance, method=method, status="no_solution", solver=solver.name,
                            stats={"model": model, "x_variables": xs},
                            message=f"the model has {xs:,} variables X[i, j, k]; building them alone takes more than "
-                                   f"{xs / BUILD_RATE:.0f} s, beyond the {solver.time_limit_s:g} s time limit, so "
+                                   f"{xs / BUILD_RATE:.2g} s, beyond the {solver.time_limit_s:g} s time limit, so "
                                    "nothing was built (raise --time-limit, or use --model coverage_rows or method "
                                    "auto on this size)")
     t0 = time.perf_counter()

@@ -165,7 +165,7 @@ def _solve_highs(m, cfg: SolverConfig, warm_start: bool) -> SolveResult:
         gap = _gap(obj, bound)
         return SolveResult(_status(tc == TC.optimal, gap), obj, bound, gap, secs, nodes, str(tc.name))
     return SolveResult("no_solution", None, bound, None, secs, nodes,
-                       f"no incumbent ({tc.name}) within {cfg.time_limit_s:g} s")
+                       f"no incumbent ({tc.name}) within the {cfg.time_limit_s:.3g} s left for the solver")
 
 
 def _interruptible(sm) -> dict:
