@@ -434,3 +434,27 @@ def test_report_on_a_results_csv_cut_short(campaign, tmp_path):
     (tmp_path / "results.csv").write_text("\n".join(lines[:-1] + [lines[-1][:30]]) + "\n")
     with pytest.raises(InputError, match=f"row {len(lines)} has no key"):
         report(tmp_path)
+
+
+def test_a_task_carries_the_files_it_names(tmp_path):
+    """A worker that shares no folder with the client: the area file and the model file travel with
+    the task (their bytes, read as it is sent) and the task solves with them after the client's
+    copies are gone, to the same plan."""
+    from cppmodel.app.campaign.engine import _shipped
+    from cppmodel.app.campaign.worker import solve_task
+
+    geo = ROOT / "instances" / "geo"
+    shutil.copy(geo / "sand_cay_geojson.toml", tmp_path / "cay.toml")
+    shutil.copy(geo / "sand_cay.geojson", tmp_path / "sand_cay.geojson")
+    shutil.copy(ROOT / "models" / "coverage_rows.py", tmp_path / "rows.py")
+    data = (tmp_path / "cay.toml").read_bytes()
+    task = Task(str(tmp_path / "cay.toml"), "milp", 2, 1, None, {"milp": {"model": str(tmp_path / "rows.py")}})
+    here, _ = solve_task(task, data)
+    sent = _shipped(task, data)
+    assert sorted(Path(n).name for n, _ in sent.files) == ["rows.py", "sand_cay.geojson"]
+    (tmp_path / "sand_cay.geojson").unlink()
+    (tmp_path / "rows.py").unlink()
+    there, plan = solve_task(sent, data)
+    assert there["status"] == here["status"] == "optimal" and there["makespan_min"] == here["makespan_min"]
+    with pytest.raises(InputError, match="names no file"):
+        solve_task(task, data)  # without the bytes, the worker would need the client's folder

@@ -21,14 +21,14 @@ import sys
 import time
 import traceback
 from contextlib import contextmanager
-from dataclasses import asdict
+from dataclasses import asdict, replace
 from importlib.metadata import version
 from pathlib import Path
 from typing import Any, Callable, Iterator
 
 import pandas as pd
 
-from cppmodel.app.campaign.task import COLUMNS, FAILED, Task, library, task_key
+from cppmodel.app.campaign.task import COLUMNS, FAILED, Task, library, named_paths, task_key
 from cppmodel.app.campaign.worker import failure_row, one_line, worker_problem, run_task
 from cppmodel.errors import InputError
 
@@ -142,8 +142,8 @@ def _run(client: Any, todo: list[tuple[str, Task]], blobs: dict[str, bytes], out
     """Submit every task, write each as it finishes; return how many the cluster lost."""
     from dask.distributed import as_completed
 
-    futures = {client.submit(runner, t, blobs[t.path], timeout_s, key=f"cppmodel-{k}", pure=False): (k, t)
-               for k, t in todo}
+    futures = {client.submit(runner, _shipped(t, blobs[t.path]), blobs[t.path], timeout_s, key=f"cppmodel-{k}",
+                             pure=False): (k, t) for k, t in todo}
     n, lost = total - len(todo), 0
     for fut in as_completed(futures):
         (k, t), res = futures[fut], _outcome(fut)
@@ -157,6 +157,12 @@ def _run(client: Any, todo: list[tuple[str, Task]], blobs: dict[str, bytes], out
         say(f"[{n}/{total}] {t.name}, {t.uavs} UAVs/{t.operators} op: {t.method:<15} {res['status']:<9} "
             f"{'-' if mk is None else f'{mk:.4f}':>9} min ({'-' if wall is None else f'{wall:.2f}'} s){why}")
     return lost
+
+
+def _shipped(task: Task, data: bytes) -> Task:
+    """The task with the bytes of the files it names (:func:`~cppmodel.app.campaign.task.named_paths`),
+    for a worker that shares no folder with the client; one not there is left to the task to report."""
+    return replace(task, files=tuple((str(p), p.read_bytes()) for p in named_paths(task, data) if p.is_file()))
 
 
 def _outcome(fut: Any) -> dict | None:

@@ -56,6 +56,9 @@ class Task:
     config_name, name, label, family : str
         For the results: the config's name, the instance's name, its file as the grid
         names it, and its generated family ("" for none).
+    files : tuple of (str, bytes)
+        The files the instance and config name (:func:`named_paths`), read by the client as
+        the task is sent: a worker needs no shared folder, and solves what the key hashed.
     """
 
     path: str
@@ -68,6 +71,7 @@ class Task:
     name: str = ""
     label: str = ""
     family: str = ""
+    files: tuple = field(default=(), hash=False, repr=False)  # (path, bytes) of each named file, as shipped
 
 
 def task_key(task: Task, data: bytes) -> str:
@@ -84,16 +88,28 @@ def task_key(task: Task, data: bytes) -> str:
 
 
 def named_files(task: Task, data: bytes) -> dict[str, str]:
-    """The sha256 of each file a task reads besides its instance ("missing" for none there): the
-    instance's ``[area] file`` (relative to the instance file) and the model files its config names
-    (``model = "....py"`` in any table; a config file's own are made absolute when it is read)."""
+    """The sha256 of each file a task reads besides its instance (:func:`named_paths`; "missing" for
+    one that is not there)."""
+    return {str(p): hashlib.sha256(p.read_bytes()).hexdigest() if p.is_file() else "missing"
+            for p in named_paths(task, data)}
+
+
+SIDECARS = (".shx", ".dbf", ".prj", ".cpg", ".qix", ".sbn", ".sbx")  # a Shapefile is read with these beside it
+
+
+def named_paths(task: Task, data: bytes) -> list[Path]:
+    """The files a task reads besides its instance: the instance's ``[area] file`` (relative to the
+    instance file; a Shapefile with its sidecars) and the model files its config names (``model =
+    "....py"`` in any table; a config file's own are made absolute when it is read)."""
     names = []
     try:
         area = tomllib.loads(data.decode("utf-8")).get("area", {})
     except (UnicodeDecodeError, tomllib.TOMLDecodeError):
         area = {}  # the task reports the bad instance itself
     if isinstance(area, dict) and isinstance(area.get("file"), str):
-        names.append(Path(task.path).parent / area["file"])
+        f = Path(task.path).parent / area["file"]
+        names += [f] + ([f.with_suffix(x) for x in SIDECARS if f.with_suffix(x).is_file()]
+                        if f.suffix.lower() == ".shp" else [])
     names += [Path(t["model"]) for t in task.config.values()
               if isinstance(t, dict) and isinstance(t.get("model"), str) and t["model"].endswith(".py")]
-    return {str(p): hashlib.sha256(p.read_bytes()).hexdigest() if p.is_file() else "missing" for p in names}
+    return names

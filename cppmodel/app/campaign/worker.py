@@ -10,9 +10,11 @@ import signal
 import socket
 import sys
 import threading
+import tempfile
 import time
 import tomllib
 import traceback
+from pathlib import Path
 from typing import Callable
 
 from cppmodel.app.campaign.task import Task, library
@@ -20,15 +22,44 @@ from cppmodel.errors import InputError
 
 
 def solve_task(task: Task, data: bytes) -> tuple[dict, dict]:
-    """Solve one task with the library; return its result fields and its plan dict."""
+    """Solve one task with the library; return its result fields and its plan dict.
+
+    The files the task names are the bytes it carries (``task.files``), written to a folder of
+    the worker's own for the solve: what the client hashed, whether or not a folder is shared.
+    """
     lib = library()
-    inst = lib.parse_instance(tomllib.loads(data.decode("utf-8")), task.path).with_fleet(task.uavs, task.operators)
-    result = lib.run(inst, task.method, lib.parse_config(task.config, task.config_name, lib.registry.SECTIONS),
-                     seed=task.seed or 0)
+    with tempfile.TemporaryDirectory(prefix="cppmodel-task-") as tmp:
+        d, config = _with_files(task, tomllib.loads(data.decode("utf-8")), Path(tmp))
+        inst = lib.parse_instance(d, task.path).with_fleet(task.uavs, task.operators)
+        result = lib.run(inst, task.method, lib.parse_config(config, task.config_name, lib.registry.SECTIONS),
+                         seed=task.seed or 0)
     p = result.plan
     return ({"status": p.status, "makespan_min": p.makespan_min, "bound_min": p.bound_min, "gap": p.gap,
              "solve_seconds": p.solve_seconds, "message": p.message, "rows": result.graph.n_rows,
              "synthetic": inst.synthetic}, lib.plan_dict(result))
+
+
+def _with_files(task: Task, d: dict, folder: Path) -> tuple[dict, dict]:
+    """The instance dict and the config with the files they name written under ``folder`` (each
+    folder's files together: a Shapefile's sidecars stay beside it) and named there."""
+    where = {}
+    groups: dict[str, Path] = {}
+    for name, blob in task.files:
+        p = Path(name)
+        sub = groups.setdefault(str(p.parent), folder / str(len(groups)))
+        sub.mkdir(exist_ok=True)
+        (sub / p.name).write_bytes(blob)
+        where[name] = str(sub / p.name)
+    area = d.get("area")
+    if isinstance(area, dict) and isinstance(area.get("file"), str):
+        f = str(Path(task.path).parent / area["file"])
+        if f in where:
+            d = {**d, "area": {**area, "file": where[f]}}
+    def model(t):
+        m = t.get("model") if isinstance(t, dict) else None
+        return {**t, "model": where[str(Path(m))]} if isinstance(m, str) and str(Path(m)) in where else t
+    config = {k: model(t) for k, t in task.config.items()}
+    return d, config
 
 
 def run_task(task: Task, data: bytes, timeout_s: float | None = None,
