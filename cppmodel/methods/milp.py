@@ -276,6 +276,8 @@ def solve_milp(graph: Graph, solver: SolverConfig, *, instance: str = "", model:
         if res.status == "infeasible" and graph.max_flight_time_min is not None:
             message = "; ".join([f"the model is infeasible: no split of the rows keeps every UAV within "
                                  f"max_flight_time_min = {graph.max_flight_time_min:g} min"] + notes)
+        if bound is not None:  # a plan with routes gets bound_from from the pipeline's proven bound
+            stats["bound_from"] = "solver"
         return no_plan(status=res.status, message=message, **common)
     try:
         seqs = rowmodel.routes(inst, graph) if fam != "arcs" else routes_from_x(inst, graph)

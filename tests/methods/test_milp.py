@@ -413,3 +413,16 @@ def test_a_model_file_a_milp_solver_cannot_take_is_bad_input(tmp_path, edit, phr
     g = graph_of(load_instance(DATA / "tiny_rows3.toml"))
     with pytest.raises(InputError, match=phrase):
         solve_milp(g, CFG, model=str(path))
+
+
+def test_no_solution_says_where_its_bound_comes_from(monkeypatch):
+    """A solve that ends without an incumbent keeps the solver's bound and says it is the solver's
+    (it had no bound_from, unlike every plan with routes)."""
+    import cppmodel.methods.milp as milp
+    from cppmodel.modeling.solvers import SolveResult
+
+    g = graph_of(rows_instance(random_rows(np.random.default_rng(8), 4), uavs=2, operators=1))
+    monkeypatch.setattr(milp, "solve", lambda inst, cfg, **kw: SolveResult("no_solution", None, 3.5, None, 1.0,
+                                                                           message="no incumbent"))
+    plan = solve_milp(g, CFG, model="coverage_rows")
+    assert plan.status == "no_solution" and plan.bound_min == 3.5 and plan.stats["bound_from"] == "solver"
