@@ -426,3 +426,20 @@ def test_no_solution_says_where_its_bound_comes_from(monkeypatch):
                                                                            message="no incumbent"))
     plan = solve_milp(g, CFG, model="coverage_rows")
     assert plan.status == "no_solution" and plan.bound_min == 3.5 and plan.stats["bound_from"] == "solver"
+
+
+def test_no_solution_of_a_model_of_your_own_claims_no_bound(monkeypatch, tmp_path):
+    """Without an incumbent, a model file of your own keeps its solver's bound in stats only: it bounds
+    the edit, not eqs 3-9."""
+    from conftest import ROOT
+    import cppmodel.methods.milp as milp
+    from cppmodel.modeling.solvers import SolveResult
+
+    path = tmp_path / "mine.py"
+    path.write_text((ROOT / "models" / "coverage_rows.py").read_text())
+    g = graph_of(rows_instance(random_rows(np.random.default_rng(8), 4), uavs=2, operators=1))
+    monkeypatch.setattr(milp, "solve", lambda inst, cfg, **kw: SolveResult("no_solution", None, 99.0, None, 1.0,
+                                                                           message="no incumbent"))
+    plan = solve_milp(g, CFG, model=str(path))
+    assert plan.status == "no_solution" and plan.bound_min is None and plan.stats["solver_bound_min"] == 99.0
+    assert "bound_from" not in plan.stats
