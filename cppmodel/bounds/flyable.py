@@ -48,7 +48,7 @@ class CoverLP:
     Solved by pricing the listed sets (column generation over a list, so exact): HiGHS holds
     the single rows and the sets it was offered, and after each solve every listed set's
     reduced cost is computed from the duals in numpy; the ``BATCH`` most negative join, until
-    none is below ``-TOL_RC``. The count row has an artificial slack at a large cost both ways,
+    none outside HiGHS's model is below ``-TOL_RC`` (those inside it HiGHS has priced itself). The count row has an artificial slack at a large cost both ways,
     so each restricted LP is feasible; with it the LP is a relaxation of W(N) (any cover with N
     sets is feasible at the same cost and slack 0), so its optimum is a valid bound, and where
     no N sets cover the rows it is large (the slack's cost).
@@ -103,7 +103,7 @@ class CoverLP:
                 return 0.0
             duals = np.asarray(self.h.getSolution().row_dual, dtype=float)
             self.rc = self.f - np.add.reduceat(duals[:self.R][self.flat], self.starts) - duals[self.R]
-            below = np.flatnonzero(self.rc < -self.TOL_RC)
+            below = np.flatnonzero((self.rc < -self.TOL_RC) & ~self.offered)  # offered: HiGHS has priced it
             if not len(below):
                 break
             self._offer(below[np.argsort(self.rc[below], kind="stable")[:self.BATCH]])
