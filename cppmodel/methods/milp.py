@@ -67,6 +67,9 @@ class MilpPriorityParams:
                                  "model file of your own; true keeps it, false deactivates it", SWITCH)
 
 
+SHIPPED_MODELS = ("coverage", "coverage_rows", "priority", "priority_rows")  # models/: the paper's, and ours
+
+
 def load_model(name_or_path: str = "coverage"):
     """The module-level ``model`` of a model file: a name in ``models/`` or a path."""
     p = Path(name_or_path)
@@ -84,7 +87,7 @@ def load_model(name_or_path: str = "coverage"):
             mod = importlib.import_module(f"cppmodel.models.{name_or_path}")
         except ModuleNotFoundError:
             raise InputError(f"model {name_or_path!r} is neither a file ending in .py nor a model in models/ "
-                             f"(coverage, coverage_rows, priority, priority_rows).") from None
+                             f"({', '.join(SHIPPED_MODELS)}).") from None
     if not hasattr(mod, "model"):
         raise InputError(f"{name_or_path}: the model file defines no module-level 'model'.")
     return mod.model
@@ -131,7 +134,8 @@ def shipped(model: str) -> bool:
         return True
     import cppmodel.models
 
-    return p.resolve().parent == Path(cppmodel.models.__file__).resolve().parent
+    home = Path(cppmodel.models.__file__).resolve().parent
+    return p.stem in SHIPPED_MODELS and p.resolve() == (home / p.name).resolve()  # not an edit saved beside them
 
 
 def symmetry_note(inst, model: str, symmetry, section: str = "milp") -> str:
@@ -270,7 +274,7 @@ def solve_milp(graph: Graph, solver: SolverConfig, *, instance: str = "", model:
     common = dict(instance=instance, method=method, bound_min=bound, solve_seconds=res.seconds,
                   solver=solver.name, stats=stats)
     message = "; ".join([res.message] + notes)
-    if res.status == "no_solution" and seqs0 is not None:  # the model holds the start (its cutoff too): fly it
+    if res.status == "no_solution" and not res.failed and seqs0 is not None:  # stopped, and the model holds it
         return make_plan(graph, seqs0, status="feasible", message=f"{res.message}: the solver found no incumbent, "
                          f"so the plan is the warm start's ({source})" + "".join(f"; {n}" for n in notes), **common)
     if res.status in ("infeasible", "no_solution"):

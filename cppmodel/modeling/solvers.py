@@ -47,6 +47,7 @@ class SolveResult:
     nodes: int | None = None
     message: str = ""
     warm_started: bool = False  # the start was handed to the solver
+    failed: bool = False  # the solver did not run (an error, not a limit)
 
 
 def check_solver(cfg: SolverConfig, flag: str = "solver.name") -> None:
@@ -142,7 +143,7 @@ def _solve_highs(m, cfg: SolverConfig, warm_start: bool) -> SolveResult:
             quiet.setLevel(level)
     except Exception as exc:  # noqa: BLE001 - solver errors become an outcome, not a crash
         return SolveResult("no_solution", None, None, None, time.perf_counter() - t0, None,
-                           f"HiGHS failed: {exc}")
+                           f"HiGHS failed: {exc}", failed=True)
     if interrupted["hit"]:
         raise KeyboardInterrupt  # the user stopped it: exit 130, nothing written
     secs = time.perf_counter() - t0
@@ -231,6 +232,9 @@ def _solve_legacy(m, cfg: SolverConfig, warm_start: bool = False) -> SolveResult
     if cfg.name in _GAP_OPTION:
         options.setdefault(_GAP_OPTION[cfg.name], cfg.mip_gap)
     t0 = time.perf_counter()
+    from pyomo.common.tempfiles import TempfileManager
+
+    ours = TempfileManager.push()  # the solve's own contexts open above it; a timeout leaves them open
     try:
         results = opt.solve(m, load_solutions=False, tee=cfg.tee, options=options, **extra)
     except subprocess.TimeoutExpired:  # cbc's root LP does not look at its -sec
@@ -239,13 +243,29 @@ def _solve_legacy(m, cfg: SolverConfig, warm_start: bool = False) -> SolveResult
                            "and was stopped (no incumbent)")
     except Exception as exc:  # noqa: BLE001
         return SolveResult("no_solution", None, None, None, time.perf_counter() - t0, None,
-                           f"solver '{cfg.name}' failed: {exc}")
+                           f"solver '{cfg.name}' failed: {exc}", failed=True)
+    finally:
+        _close_temp_files(ours)
     res = _legacy_result(m, results, time.perf_counter() - t0, warm)
     if cfg.name not in _TIME_LIMIT_OPTION:  # said with whatever came of the solve
         res = replace(res, message=f"{res.message}; cppmodel knows no time-limit option of solver '{cfg.name}', "
                       f"so the {cfg.time_limit_s:g} s limit was not passed on (give the solver's own in "
                       "[solver.options])")
     return res
+
+
+def _close_temp_files(ours) -> None:
+    """Close the temp-file contexts down to ``ours`` and delete their files: Pyomo opens contexts
+    before it runs a solver's program (cbc two) and closes them after reading its results, which a
+    timeout or an error skips."""
+    from pyomo.common.tempfiles import TempfileManager
+
+    while True:
+        try:
+            if TempfileManager.pop(remove=True) is ours:
+                return
+        except IndexError:  # not found: another thread's stack, nothing of ours to close
+            return
 
 
 def _legacy_result(m, results, secs: float, warm: bool) -> SolveResult:

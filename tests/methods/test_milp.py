@@ -443,3 +443,15 @@ def test_no_solution_of_a_model_of_your_own_claims_no_bound(monkeypatch, tmp_pat
     plan = solve_milp(g, CFG, model=str(path))
     assert plan.status == "no_solution" and plan.bound_min is None and plan.stats["solver_bound_min"] == 99.0
     assert "bound_from" not in plan.stats
+
+
+def test_shipped_is_the_shipped_files_only(tmp_path):
+    """A model is shipped by name or as that very file: an edit saved beside them in models/, or a file
+    of a shipped name elsewhere, is a model of your own (it skipped the checks and kept its bound)."""
+    from conftest import ROOT
+    from cppmodel.methods.milp import shipped
+
+    assert shipped("coverage_rows") and shipped(str(ROOT / "models" / "coverage.py"))
+    assert not shipped(str(ROOT / "models" / "my_coverage_edit.py"))
+    (tmp_path / "coverage.py").write_text((ROOT / "models" / "coverage.py").read_text())
+    assert not shipped(str(tmp_path / "coverage.py"))

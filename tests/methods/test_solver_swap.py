@@ -102,6 +102,10 @@ def test_no_incumbent_with_a_warm_start_flies_the_start(monkeypatch):
     assert plan.makespan_min == pytest.approx(best.makespan_min, abs=1e-9)
     plan = solve_milp(g, SolverConfig(time_limit_s=5), model="coverage_rows")
     assert plan.status == "no_solution"
+    monkeypatch.setattr(milp, "solve", lambda inst, cfg, **kw: SolveResult("no_solution", None, None, None, 1.0,
+                                                                           message="HiGHS failed: x", failed=True))
+    plan = solve_milp(g, SolverConfig(time_limit_s=5), model="coverage_rows", start=best.sequences())
+    assert plan.status == "no_solution" and plan.message.startswith("HiGHS failed")  # an error is not hidden
 
 
 @pytest.mark.skipif(shutil.which("cbc") is None, reason="cbc not installed")
@@ -131,8 +135,12 @@ def test_a_solver_program_that_outlives_the_limit_is_stopped(monkeypatch):
         asked.append(kw.get("timeout"))
         raise subprocess.TimeoutExpired(cmd, kw.get("timeout"))
 
+    from pyomo.common.tempfiles import TempfileManager
+
     monkeypatch.setattr(shellcmd.subprocess, "run", too_long)
     g = graph_of(load_instance(DATA / "tiny_rows3.toml"))
+    depth = len(TempfileManager._context_stack)
     plan = solve_milp(g, SolverConfig(name="cbc", time_limit_s=7))
     assert plan.status == "no_solution" and "ran past the time limit" in plan.message
     assert asked and 7 < asked[0] <= 7 + 2
+    assert len(TempfileManager._context_stack) == depth  # cbc's two temp-file contexts (its LP file) closed
