@@ -133,6 +133,6 @@ def with_model_paths(data: dict, folder: Path) -> dict:
     def fixed(table):
         m = table.get("model") if isinstance(table, dict) else None
         if isinstance(m, str) and m.endswith(".py") and not Path(m).is_absolute():
-            return {**table, "model": os.path.normpath(folder / m)}
+            return {**table, "model": os.path.normpath(os.path.abspath(folder / m))}
         return table
     return {k: fixed(v) for k, v in data.items()}

@@ -352,6 +352,9 @@ def test_a_task_key_follows_the_files_it_names(tmp_path):
     key = lambda cfg, name: task_key(Task(str(tmp_path / "cay.toml"), "milp", 2, 1, None, cfg, name), data)  # noqa: E731
     before = key(da, a)
     assert key(db, b) != before and key(da, a) == before
+    (tmp_path / "x").mkdir()
+    spelt = Task(str(tmp_path / "x" / ".." / "cay.toml"), "milp", 2, 1, None, da, a)
+    assert task_key(spelt, data) == before  # however the grid spells the path
     area = tmp_path / "sand_cay.geojson"
     area.write_text(area.read_text(encoding="utf-8").replace("114.4", "114.5"), encoding="utf-8")
     after_area = key(da, a)
@@ -458,3 +461,15 @@ def test_a_task_carries_the_files_it_names(tmp_path):
     assert there["status"] == here["status"] == "optimal" and there["makespan_min"] == here["makespan_min"]
     with pytest.raises(InputError, match="names no file"):
         solve_task(task, data)  # without the bytes, the worker would need the client's folder
+
+
+def test_a_shapefile_travels_with_its_sidecars_whatever_their_case(tmp_path):
+    """UPPER.SHP shipped alone (its .SHX and .DBF looked up in lower case): the worker could not open it."""
+    from cppmodel.app.campaign.task import named_paths
+
+    for ext in (".SHP", ".SHX", ".DBF", ".prj"):
+        (tmp_path / f"UPPER{ext}").write_bytes(b"x")
+    (tmp_path / "UPPERX.DBF").write_bytes(b"x")
+    data = b'[area]\nfile = "UPPER.SHP"\n'
+    got = sorted(p.name for p in named_paths(Task(str(tmp_path / "i.toml"), "fast", 2, 1), data))
+    assert got == ["UPPER.DBF", "UPPER.SHP", "UPPER.SHX", "UPPER.prj"]

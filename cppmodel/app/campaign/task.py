@@ -90,8 +90,8 @@ def task_key(task: Task, data: bytes) -> str:
 def named_files(task: Task, data: bytes) -> dict[str, str]:
     """The sha256 of each file a task reads besides its instance (:func:`named_paths`; "missing" for
     one that is not there)."""
-    return {str(p): hashlib.sha256(p.read_bytes()).hexdigest() if p.is_file() else "missing"
-            for p in named_paths(task, data)}
+    return {str(p.resolve()): hashlib.sha256(p.read_bytes()).hexdigest() if p.is_file() else "missing"
+            for p in named_paths(task, data)}  # resolved: a key is the same however the grid's path is spelt
 
 
 SIDECARS = (".shx", ".dbf", ".prj", ".cpg", ".qix", ".sbn", ".sbx")  # a Shapefile is read with these beside it
@@ -108,8 +108,8 @@ def named_paths(task: Task, data: bytes) -> list[Path]:
         area = {}  # the task reports the bad instance itself
     if isinstance(area, dict) and isinstance(area.get("file"), str):
         f = Path(task.path).parent / area["file"]
-        names += [f] + ([f.with_suffix(x) for x in SIDECARS if f.with_suffix(x).is_file()]
-                        if f.suffix.lower() == ".shp" else [])
+        names += [f] + (sorted(q for q in f.parent.iterdir() if q.stem == f.stem and q.suffix.lower() in SIDECARS)
+                        if f.suffix.lower() == ".shp" and f.parent.is_dir() else [])
     names += [Path(t["model"]) for t in task.config.values()
               if isinstance(t, dict) and isinstance(t.get("model"), str) and t["model"].endswith(".py")]
     return names
