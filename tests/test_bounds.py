@@ -424,3 +424,21 @@ def test_the_listing_cap_is_a_config_key(tmp_path):
     (tmp_path / "bad.toml").write_text("[limits]\nflyable_sets = 0\n")
     with pytest.raises(InputError, match="flyable_sets"):
         load_config(tmp_path / "bad.toml")
+
+
+def test_the_targets_first_flights_have_a_work_cap_of_their_own(monkeypatch):
+    """The targets-first flights are Held-Karp from scratch (2^q a set): over TARGETS_WORK the listing
+    with targets gives way (51 s outside --time-limit on 17 rows when only the listing was capped),
+    while the listing without targets stands."""
+    from cppmodel.bounds import flysets as fs
+    from cppmodel.bounds.flyable import flyable_bound
+
+    g = next(g for g in (_battery(s) for s in range(40)) if fs.flyable_sets(g) is not None
+             and max(map(len, fs.flyable_sets(g)[0])) >= 3)
+    prio = PriorityRows((0,), (False,), (1,), None)
+    assert fs.flyable_sets(g, prio) is not None
+    fs._LAST[:] = [None, None, None, {}]
+    monkeypatch.setattr(fs, "TARGETS_WORK", 1.0)
+    assert fs.flyable_sets(g, prio) is None and fs.flyable_sets(g) is not None
+    assert flyable_bound(g, prio) == 0.0
+    fs._LAST[:] = [None, None, None, {}]

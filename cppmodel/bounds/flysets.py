@@ -12,8 +12,8 @@ batched in numpy. With targets first, a set holding target rows is charged the f
 flies them first (:func:`targets_first`).
 
 The listing is capped (``MAX_SETS`` sets, ``MAX_WORK`` Held-Karp operations, both scaled by
-``[limits] flyable_sets``): with a battery that flies many rows the sets explode, and
-:func:`flyable_sets` returns None.
+``[limits] flyable_sets``, and ``TARGETS_WORK`` for the targets-first flights): with a battery
+that flies many rows the sets explode, and :func:`flyable_sets` returns None.
 """
 
 from __future__ import annotations
@@ -25,6 +25,7 @@ from cppmodel.graph import Graph
 MAX_SETS = 60_000  # the default of [limits] flyable_sets; the two caps below grow with it
 MAX_CANDIDATES = 120_000  # sets of one size to try (the join's output, before Held-Karp)
 MAX_WORK = 4e7  # Held-Karp element operations (4 q^2 per candidate of size q) over all sizes: about 1.5 s
+TARGETS_WORK = 4e8  # Held-Karp element operations of the targets-first flights (from scratch: 4 q^2 2^q a set)
 TOL = 1e-9
 _BATCH_ELEMENTS = 4_000_000  # dp entries per batch (32 MB)
 _TABLE_NODES = 2_001  # a table of arc times up to 1,000 rows (32 MB)
@@ -139,9 +140,14 @@ def flyable_sets(graph: Graph, prio=None, max_sets: int | None = None
         return listed
     if prio not in by_targets:
         sets, flights = listed
-        f = targets_first(graph, _fastest(graph), sets, flights, prio)
-        keep = f <= graph.max_flight_time_min * (1 + TOL) + TOL
-        by_targets[prio] = ([s for s, kept in zip(sets, keep) if kept], f[keep])
+        rows = set(prio.rows)
+        others = np.array([len(s) - len(rows.intersection(s)) for s in sets if not rows.isdisjoint(s)], dtype=float)
+        if float((others ** 2 * 4.0 * 2.0 ** others).sum()) > TARGETS_WORK * scale:
+            by_targets[prio] = None  # Held-Karp from scratch over each target set's other rows: over its cap
+        else:
+            f = targets_first(graph, _fastest(graph), sets, flights, prio)
+            keep = f <= graph.max_flight_time_min * (1 + TOL) + TOL
+            by_targets[prio] = ([s for s, kept in zip(sets, keep) if kept], f[keep])
     return by_targets[prio]
 
 
