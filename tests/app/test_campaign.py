@@ -473,3 +473,18 @@ def test_a_shapefile_travels_with_its_sidecars_whatever_their_case(tmp_path):
     data = b'[area]\nfile = "UPPER.SHP"\n'
     got = sorted(p.name for p in named_paths(Task(str(tmp_path / "i.toml"), "fast", 2, 1), data))
     assert got == ["UPPER.DBF", "UPPER.SHP", "UPPER.SHX", "UPPER.prj"]
+
+
+def test_a_scheduler_that_does_not_answer_leaves_no_manifest(grid, tmp_path, monkeypatch):
+    """--scheduler where none answers: one sentence, and no campaign.json left behind (the client's
+    10 s wait is cut short here: the connection fails at once)."""
+    import dask.distributed
+
+    def refused(*a, **kw):
+        raise OSError("connection refused")
+
+    monkeypatch.setattr(dask.distributed, "Client", refused)
+    out = tmp_path / "c"
+    with pytest.raises(InputError, match="no Dask scheduler answers"):
+        run_campaign(expand_grid(grid, out), out, scheduler="tcp://127.0.0.1:9", quiet=True)
+    assert not (out / "campaign.json").exists()

@@ -72,12 +72,16 @@ def run_campaign(tasks: list[Task], out_dir: str | os.PathLike[str], *, workers:
     for t in tasks:
         keyed.setdefault(task_key(t, blobs[t.path]), t)
     todo = [(k, t) for k, t in keyed.items() if not _done(out / "tasks" / f"{k}.json", retry)]
-    library().write_json(out / "campaign.json", {"cppmodel": version("cppmodel"), "keys": list(keyed)})
+    manifest = lambda: library().write_json(out / "campaign.json", {"cppmodel": version("cppmodel"),  # noqa: E731
+                                                                    "keys": list(keyed)})
     say = (lambda line: None) if quiet else (lambda line: print(line, file=sys.stderr, flush=True))
     say(f"campaign: {len(keyed)} tasks, {len(keyed) - len(todo)} done already, {len(todo)} to run")
     t0, lost = time.perf_counter(), 0
-    if todo:
-        with _client(workers, scheduler) as client:
+    if not todo:
+        manifest()
+    else:
+        with _client(workers, scheduler) as client:  # a scheduler that does not answer leaves no folder behind
+            manifest()
             lost = _run(client, todo, blobs, out, timeout_s, runner, say, len(keyed))
     frame = assemble(out)
     failed = frame.status[frame.status.isin(FAILED)].value_counts().to_dict()
