@@ -265,9 +265,10 @@ def solve_milp(graph: Graph, solver: SolverConfig, *, instance: str = "", model:
     if hasattr(inst, "sym_batch"):
         stats["sym_batch"] = "deactivated" if sym else "active"
     status, bound = res.status, res.bound
-    if not shipped(model):  # the solver's bound is the edit's, not eqs 3-9's
+    own = not shipped(model)
+    if own:  # the solver's bound is the edit's, not eqs 3-9's
         stats["solver_bound_min"], bound = bound, None
-    if not shipped(model) and status in ("optimal", "feasible"):  # and so is its status
+    if own and status in ("optimal", "feasible"):  # and so is its status
         stats["own_model_status"], status = status, "feasible"
         notes.append("a model file of your own: the solver's status and bound are its model's (stats), and the "
                      "plan is timed and bounded for eqs 3-9")

@@ -28,7 +28,7 @@ from typing import Any, Callable, Iterator
 
 import pandas as pd
 
-from cppmodel.app.campaign.task import COLUMNS, FAILED, Task, library, named_paths, task_key
+from cppmodel.app.campaign.task import COLUMNS, FAILED, Task, contents, library, named_paths, task_key
 from cppmodel.app.campaign.worker import failure_row, one_line, worker_problem, run_task
 from cppmodel.errors import InputError
 
@@ -99,14 +99,20 @@ def _done(task_file: Path, retry: tuple[str, ...]) -> bool:
 
 def _task_row(task_file: Path) -> dict:
     """The row of a finished task's file; a file that is not one (cut short, edited) in one sentence."""
+    row = _json_part(task_file, "row", lambda r: isinstance(r, dict) and "status" in r)
+    if row is None:
+        raise InputError(f"{task_file}: not a finished task's file (its JSON is cut short or has no row); delete "
+                         "it and run the campaign again to redo that task.")
+    return row
+
+
+def _json_part(path: Path, key: str, ok: Callable[[Any], bool]) -> Any:
+    """``key`` of a JSON file's object if ``ok`` takes it; None for a file cut short, edited or unreadable."""
     try:
-        row = json.loads(task_file.read_text(encoding="utf-8"))["row"]
-        if isinstance(row, dict) and "status" in row:
-            return row
+        part = json.loads(path.read_text(encoding="utf-8"))[key]
     except (OSError, UnicodeDecodeError, ValueError, KeyError, TypeError):
-        pass
-    raise InputError(f"{task_file}: not a finished task's file (its JSON is cut short or has no row); delete it "
-                     "and run the campaign again to redo that task.")
+        return None
+    return part if ok(part) else None
 
 
 def _read(path: str) -> bytes:
@@ -166,7 +172,8 @@ def _run(client: Any, todo: list[tuple[str, Task]], blobs: dict[str, bytes], out
 def _shipped(task: Task, data: bytes) -> Task:
     """The task with the bytes of the files it names (:func:`~cppmodel.app.campaign.task.named_paths`),
     for a worker that shares no folder with the client; one not there is left to the task to report."""
-    return replace(task, files=tuple((str(p), p.read_bytes()) for p in named_paths(task, data) if p.is_file()))
+    found = ((str(p), contents(p)) for p in named_paths(task, data))
+    return replace(task, files=tuple((name, got[0]) for name, got in found if got is not None))
 
 
 def _outcome(fut: Any) -> dict | None:
@@ -216,14 +223,11 @@ def assemble(out_dir: str | os.PathLike[str]) -> pd.DataFrame:
 
 def _manifest_keys(manifest: Path) -> list[str]:
     """The task keys of ``campaign.json``, in order; a file that is not one in one sentence."""
-    try:
-        keys = json.loads(manifest.read_text(encoding="utf-8"))["keys"]
-        if isinstance(keys, list) and all(isinstance(k, str) for k in keys):
-            return keys
-    except (OSError, UnicodeDecodeError, ValueError, KeyError, TypeError):
-        pass
-    raise InputError(f"{manifest}: not a campaign's manifest (its JSON is cut short or has no list of keys); "
-                     "delete it and run the campaign again (finished tasks are kept).")
+    keys = _json_part(manifest, "keys", lambda k: isinstance(k, list) and all(isinstance(x, str) for x in k))
+    if keys is None:
+        raise InputError(f"{manifest}: not a campaign's manifest (its JSON is cut short or has no list of keys); "
+                         "delete it and run the campaign again (finished tasks are kept).")
+    return keys
 
 
 def read_plan(out_dir: str | os.PathLike[str], key: str) -> dict | None:

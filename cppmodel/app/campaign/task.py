@@ -90,8 +90,27 @@ def task_key(task: Task, data: bytes) -> str:
 def named_files(task: Task, data: bytes) -> dict[str, str]:
     """The sha256 of each file a task reads besides its instance (:func:`named_paths`; "missing" for
     one that is not there)."""
-    return {str(p.resolve()): hashlib.sha256(p.read_bytes()).hexdigest() if p.is_file() else "missing"
-            for p in named_paths(task, data)}  # resolved: a key is the same however the grid's path is spelt
+    out = {}
+    for p in named_paths(task, data):  # resolved: a key is the same however the grid's path is spelt
+        got = contents(p)
+        out[str(p.resolve())] = "missing" if got is None else got[1]
+    return out
+
+
+def contents(p: Path) -> tuple[bytes, str] | None:
+    """A named file's bytes and sha256 (None if it is no file), read once however many tasks name it
+    (until it changes: its size and time of change are part of the cache's key)."""
+    try:
+        st = p.stat()
+    except OSError:
+        return None
+    return _contents(str(p.resolve()), st.st_mtime_ns, st.st_size) if p.is_file() else None
+
+
+@functools.lru_cache(maxsize=64)
+def _contents(path: str, mtime_ns: int, size: int) -> tuple[bytes, str]:
+    data = Path(path).read_bytes()
+    return data, hashlib.sha256(data).hexdigest()
 
 
 SIDECARS = (".shx", ".dbf", ".prj", ".cpg", ".qix", ".sbn", ".sbx")  # a Shapefile is read with these beside it
@@ -102,14 +121,21 @@ def named_paths(task: Task, data: bytes) -> list[Path]:
     instance file; a Shapefile with its sidecars) and the model files its config names (``model =
     "....py"`` in any table; a config file's own are made absolute when it is read)."""
     names = []
-    try:
-        area = tomllib.loads(data.decode("utf-8")).get("area", {})
-    except (UnicodeDecodeError, tomllib.TOMLDecodeError):
-        area = {}  # the task reports the bad instance itself
-    if isinstance(area, dict) and isinstance(area.get("file"), str):
-        f = Path(task.path).parent / area["file"]
+    area_file = _area_file(data)
+    if area_file is not None:
+        f = Path(task.path).parent / area_file
         names += [f] + (sorted(q for q in f.parent.iterdir() if q.stem == f.stem and q.suffix.lower() in SIDECARS)
                         if f.suffix.lower() == ".shp" and f.parent.is_dir() else [])
     names += [Path(t["model"]) for t in task.config.values()
               if isinstance(t, dict) and isinstance(t.get("model"), str) and t["model"].endswith(".py")]
     return names
+
+
+@functools.lru_cache(maxsize=256)
+def _area_file(data: bytes) -> str | None:
+    """An instance file's ``[area] file`` (parsed once per instance, not once per task)."""
+    try:
+        area = tomllib.loads(data.decode("utf-8")).get("area", {})
+    except (UnicodeDecodeError, tomllib.TOMLDecodeError):
+        return None  # the task reports the bad instance itself
+    return area["file"] if isinstance(area, dict) and isinstance(area.get("file"), str) else None
