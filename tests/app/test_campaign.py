@@ -183,6 +183,28 @@ def test_sigkill_of_the_client_then_resume(grid, campaign, tmp_path):
     pd.testing.assert_frame_equal(frame[NUMBERS], campaign[1][NUMBERS])
 
 
+def test_ctrl_c_of_a_campaign_is_one_line(grid, tmp_path):
+    """Ctrl-C in a terminal reaches every process of the job, the cluster's workers too: exit 130
+    with one line after the progress, no worker's traceback, no warning of the cancelled tasks."""
+    out = tmp_path / "interrupted"
+    cmd = [sys.executable, "-m", "cppmodel.app.cli", "bench", str(grid), "--out", str(out), "--workers", "2"]
+    proc = subprocess.Popen(cmd, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            start_new_session=True)
+    try:
+        deadline = time.monotonic() + 60
+        while len(list((out / "tasks").glob("*.json"))) < 2 and proc.poll() is None and time.monotonic() < deadline:
+            time.sleep(0.02)
+        assert proc.poll() is None, f"the campaign ended before Ctrl-C: {proc.stderr.read()}"
+        os.killpg(proc.pid, signal.SIGINT)  # what a terminal does: the whole process group
+        stdout, stderr = proc.communicate(timeout=60)
+    finally:
+        _end_session(proc.pid)
+    assert proc.returncode == 130, stderr
+    others = [line for line in stderr.splitlines() if not line.startswith(("[", "campaign: "))]
+    assert others == ["cppmodel: interrupted (Ctrl-C)."], stderr
+    assert stdout == ""
+
+
 def _end_session(pid: int, wait_s: float = 15.0) -> None:
     """Wait for the processes of a session we started to go; end what is left of it."""
     deadline = time.monotonic() + wait_s

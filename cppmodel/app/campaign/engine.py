@@ -16,7 +16,9 @@ reports its peak memory. A task that raises, times out, dies or kills its worker
 from __future__ import annotations
 
 import json
+import logging
 import os
+import signal
 import sys
 import time
 import traceback
@@ -132,6 +134,7 @@ def _client(workers: int | None, scheduler: str | None) -> Iterator[Any]:
         if scheduler is None:
             with LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
                               dashboard_address=None) as cluster, Client(cluster) as client:
+                client.register_plugin(_own_worker(), name="cppmodel-own-worker")
                 yield client
             return
         try:
@@ -145,6 +148,23 @@ def _client(workers: int | None, scheduler: str | None) -> Iterator[Any]:
                     raise InputError(f"--scheduler {scheduler}: worker {worker} cannot run tasks: {why}; start "
                                      "workers with DASK_DISTRIBUTED__WORKER__DAEMON=False in their environment.")
             yield client
+
+
+def _own_worker() -> Any:
+    from distributed.diagnostics.plugin import WorkerPlugin
+
+    class OwnWorker(WorkerPlugin):
+        """On a worker of the campaign's own LocalCluster: Ctrl-C, which the terminal sends
+        to every process of the job, is the client's to handle (it stops the cluster; the
+        worker would print a traceback), and the cancellations of that stop are not
+        warnings (the only warning of that logger: "should exclusively happen in
+        Worker.close()", distributed's worker_state_machine)."""
+
+        def setup(self, worker) -> None:
+            signal.signal(signal.SIGINT, signal.SIG_IGN)
+            logging.getLogger("distributed.worker.state_machine").setLevel(logging.ERROR)
+
+    return OwnWorker()
 
 
 def _run(client: Any, todo: list[tuple[str, Task]], blobs: dict[str, bytes], out: Path, timeout_s: float | None,
