@@ -90,6 +90,9 @@ def cmd_solve(args) -> int:
         raise InputError("--out needs a folder name, got an empty one.")
     if args.figure and not args.out:
         raise InputError("--figure draws the plan into the --out folder; give --out DIR as well.")
+    for flag in ("origin", "altitude"):
+        if getattr(args, flag) is not None and not args.export:
+            raise InputError(f"--{flag} is for the mission files of --export; give --export FORMAT as well.")
     _positive_flags(args, "time_limit", "iterations", "altitude")
     if args.out:
         from cppmodel.app.io import check_output_dir
@@ -167,42 +170,50 @@ def _export_preflight(args, inst, origin) -> None:
     from cppmodel.app.export.mission import preflight
     from cppmodel.app.io import check_output_dir
 
-    altitude = args.altitude if args.altitude is not None else (inst.sensor.altitude_m if inst.sensor else None)
-    preflight(inst.name, inst.crs, origin, altitude)
+    preflight(inst.name, inst.crs, origin, args.altitude, inst.sensor.altitude_m if inst.sensor else None,
+              args.export)
     check_output_dir(args.out or ".", "--out")
 
 
 def _write_solve_outputs(args, inst, result, d: dict, origin) -> None:
-    """The plan JSON and turning points (--out), then the mission files (--export)."""
-    from cppmodel.app.io import write_csv, write_json
+    """The plan JSON, turning points and map (--out) and the mission files (--export): written as
+    one set, whole or not at all."""
+    from cppmodel.app.io import json_bytes, write_files
     from cppmodel.app.report import turning_points
 
+    files = []
     if args.out:
         stem = _out_stem(args, inst)
         out = Path(args.out)
-        write_json(out / f"{stem}.json", d)
-        write_csv(out / f"{stem}_turning_points.csv", turning_points(d))
+        files += [(out / f"{stem}.json", json_bytes(d)),
+                  (out / f"{stem}_turning_points.csv", turning_points(d).to_csv(index=False).encode("utf-8"))]
         if result.plan.has_routes:
-            from cppmodel.app.webmap import write_map
+            from cppmodel.app.webmap import map_html
 
-            write_map(result, out / f"{stem}.html")  # readable offline: inline SVG and CSS, no script, no tiles
+            files.append((out / f"{stem}.html", map_html(result).encode("utf-8")))  # offline: inline SVG, no tiles
         if args.figure and result.plan.has_routes:
-            _draw(result, out / f"{stem}.png")
+            files.append((out / f"{stem}.png", _drawn(result)))
     if args.export and result.plan.has_routes:
         from cppmodel.app.export import export_plan
 
-        export_plan(d, args.export, args.out or ".", origin=origin, altitude_m=args.altitude, say=_note)
+        written = export_plan(d, args.export, args.out or ".", origin=origin, altitude_m=args.altitude, say=_note,
+                              along=files)
+        _note(f"wrote {len(written)} mission file{'s' * (len(written) > 1)} ({args.export}) in "
+              f"{Path(args.out or '.').resolve()}: " + ", ".join(p.name for p in written))
+    elif files:
+        write_files(files)
 
 
-def _draw(result, path: Path) -> None:
-    """The plan on its area (:func:`cppmodel.app.plotting.plot_plan`) as a PNG, written whole."""
-    from cppmodel.app.io import write_figure
+def _drawn(result) -> bytes:
+    """The plan on its area (:func:`cppmodel.app.plotting.plot_plan`) as PNG bytes."""
+    from cppmodel.app.io import figure_bytes
     from cppmodel.app.plotting import plot_plan, plt  # plotting selects the Agg backend
 
     fig, ax = plt.subplots(figsize=(8, 6))
     plot_plan(result, ax)
-    write_figure(path, fig)
+    png = figure_bytes(fig)
     plt.close(fig)
+    return png
 
 
 def cmd_evaluate(args) -> int:
@@ -293,6 +304,8 @@ def cmd_export(args) -> int:
     from cppmodel.app.io import check_output_dir
     from cppmodel.plans.planfile import read_plan
 
+    if not str(args.out).strip():
+        raise InputError("--out needs a folder name, got an empty one.")
     check_output_dir(args.out, "--out")
     paths = export_plan(read_plan(args.plan), args.format, args.out, origin=_origin(args.origin),
                         altitude_m=args.altitude, say=_note)

@@ -1,4 +1,10 @@
-"""Whole-or-nothing file output: write to a temporary file beside the target, then rename."""
+"""Whole-or-nothing file output: write to a temporary file beside the target, then rename.
+
+:func:`write_files` does so for a set of files (``solve``'s outputs, an export's missions):
+every file is written beside its target first, and only when all are whole are they renamed
+into place, so a failure (a full disk, a folder where a file should go) leaves the old set.
+A write that fails is one sentence (:class:`~cppmodel.errors.InputError`), never a traceback.
+"""
 
 from __future__ import annotations
 
@@ -26,19 +32,41 @@ def write_text(path: str | os.PathLike[str], text: str) -> Path:
 
 def write_bytes(path: str | os.PathLike[str], data: bytes) -> Path:
     """Write ``data`` to ``path`` atomically."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    check_name(path)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name[:40]}.", suffix=".tmp", dir=path.parent)
+    return write_files([(path, data)])[0]
+
+
+def write_files(files: list[tuple[str | os.PathLike[str], bytes]]) -> list[Path]:
+    """Write every ``(path, data)`` whole, or none of them: each to a temporary file beside its
+    target, then, once all are written, each renamed into place. Returns the paths."""
+    paths = [Path(p) for p, _ in files]
+    for p in paths:
+        check_name(p)
+        if p.is_dir():
+            raise InputError(f"{p}: a folder of that name is in the way of this output file; move it "
+                             "away or write elsewhere.")
+    temps: list[str] = []
     try:
-        with os.fdopen(fd, "wb") as fh:
-            fh.write(data)
-        os.chmod(tmp, _umask_mode())
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-    return path
+        for p, (_, data) in zip(paths, files):
+            try:
+                p.parent.mkdir(parents=True, exist_ok=True)
+                fd, tmp = tempfile.mkstemp(prefix=f".{p.name[:40]}.", suffix=".tmp", dir=p.parent)
+                temps.append(tmp)
+                with os.fdopen(fd, "wb") as fh:
+                    fh.write(data)
+                os.chmod(tmp, _umask_mode())
+            except OSError as exc:
+                kept = f"none of the {len(paths)} files of this output was changed" if len(paths) > 1 else \
+                    "nothing was written"
+                raise InputError(f"{p}: cannot write this file ({exc.strerror or exc}); {kept}.") from None
+        for p, tmp in zip(paths, temps):
+            try:
+                os.replace(tmp, p)
+            except OSError as exc:
+                raise InputError(f"{p}: cannot put this file in place ({exc.strerror or exc}).") from None
+    finally:
+        for tmp in temps:
+            Path(tmp).unlink(missing_ok=True)
+    return paths
 
 
 NAME_MAX = 255  # bytes in one file name, on every common file system
@@ -54,9 +82,14 @@ def check_name(path: str | os.PathLike[str]) -> Path:
     return path
 
 
+def json_bytes(obj: Any) -> bytes:
+    """``obj`` as indented JSON, as every JSON output is written."""
+    return (json.dumps(obj, indent=2) + "\n").encode("utf-8")
+
+
 def write_json(path: str | os.PathLike[str], obj: Any) -> Path:
     """Write ``obj`` as indented JSON, atomically."""
-    return write_text(path, json.dumps(obj, indent=2) + "\n")
+    return write_bytes(path, json_bytes(obj))
 
 
 def write_csv(path: str | os.PathLike[str], frame: Any) -> Path:
@@ -64,13 +97,18 @@ def write_csv(path: str | os.PathLike[str], frame: Any) -> Path:
     return write_text(path, frame.to_csv(index=False))
 
 
-def write_figure(path: str | os.PathLike[str], fig: Any, dpi: int = 120) -> Path:
-    """Save a matplotlib figure as PNG, atomically."""
+def figure_bytes(fig: Any, dpi: int = 120) -> bytes:
+    """A matplotlib figure as PNG bytes."""
     import io as _io
 
     buf = _io.BytesIO()
     fig.savefig(buf, format="png", dpi=dpi, bbox_inches="tight")
-    return write_bytes(path, buf.getvalue())
+    return buf.getvalue()
+
+
+def write_figure(path: str | os.PathLike[str], fig: Any, dpi: int = 120) -> Path:
+    """Save a matplotlib figure as PNG, atomically."""
+    return write_bytes(path, figure_bytes(fig, dpi))
 
 
 def _writable_ancestor(p: Path) -> Path:

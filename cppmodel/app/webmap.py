@@ -8,7 +8,7 @@ azimuthal equidistant frame, so the shapes and the scale bar are true on the gro
 Hovering a turning point, target or the launch point shows its coordinates (lon/lat
 where the instance has a CRS); the checkboxes above the map show or hide each UAV.
 
-``write_map(run, path)`` is what ``solve --out`` calls, beside the PNG.
+``map_html(run)`` is what ``solve --out`` writes, beside the PNG; ``write_map(run, path)`` writes it alone.
 """
 
 from __future__ import annotations

@@ -110,13 +110,28 @@ def _logs_to_stderr():
     to stderr while a solver runs. (sys.stdout itself stays: Pyomo's TeeStream, which captures
     the solvers' output, deadlocks when it is redirected.)"""
     handlers = [h for h in logging.getLogger("pyomo").handlers if isinstance(h, logging.StreamHandler)]
-    old = [h.setStream(sys.stderr) for h in handlers]
+    old = [_point(h, sys.stderr) for h in handlers]
     try:
         yield
     finally:
         for h, stream in zip(handlers, old):
             if stream is not None:  # None: it wrote to stderr already
-                h.setStream(stream)
+                _point(h, stream)
+
+
+def _point(handler: logging.StreamHandler, stream):
+    """``handler.setStream(stream)``, without flushing an old stream that is closed (a caller's
+    captured stdout, long gone: ``setStream`` would raise); returns the old stream, None if unchanged."""
+    if handler.stream is stream:
+        return None
+    handler.acquire()
+    try:
+        old, handler.stream = handler.stream, stream
+    finally:
+        handler.release()
+    if old is not None and not getattr(old, "closed", False) and hasattr(old, "flush"):
+        old.flush()
+    return old
 
 
 def _solve_highs(m, cfg: SolverConfig, warm_start: bool) -> SolveResult:

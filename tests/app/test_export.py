@@ -308,12 +308,24 @@ def test_bad_crs_is_an_input_error(tmp_path):
 
 
 def test_altitude_argument_and_missing_altitude(tmp_path):
-    """The altitude argument overrides the plan's; without either, --altitude is asked for."""
-    rows = read_wpl(export_plan(cay_plan(), "wpl", tmp_path, altitude_m=55.5)[0])
-    assert {float(r[10]) for r in rows[1:-1]} == {55.5}
+    """The altitude argument overrides the plan's upwards; below the camera's altitude (the strips would
+    leave gaps) or above any UAV's ceiling it is refused; without either, --altitude is asked for; GeoJSON,
+    which carries no altitude, needs none."""
+    assert cay_plan()["altitude_m"] == 120
+    rows = read_wpl(export_plan(cay_plan(), "wpl", tmp_path, altitude_m=150.5)[0])
+    assert {float(r[10]) for r in rows[1:-1]} == {150.5}
+    for low in (55.5, 119.9):
+        with pytest.raises(InputError, match="below the 120 m the rows of plan 'Sand Cay' are spaced for"):
+            export_plan(cay_plan(), "kml", tmp_path / "low", altitude_m=low)
+    with pytest.raises(InputError, match="not a flight altitude"):
+        export_plan(cay_plan(), "qgc", tmp_path / "high", altitude_m=1e5)
+    assert not (tmp_path / "low").exists() and not (tmp_path / "high").exists()
     plan = cay_plan() | {"altitude_m": None}
     with pytest.raises(InputError, match="--altitude"):
         export_plan(plan, "qgc", tmp_path)
+    rows = read_wpl(export_plan(plan, "wpl", tmp_path / "any", altitude_m=30)[0])  # no camera: any altitude
+    assert {float(r[10]) for r in rows[1:-1]} == {30.0}
+    assert export_plan(plan, "geojson", tmp_path / "g")[0].suffix == ".geojson"
     with pytest.raises(InputError, match="--altitude"):
         export_plan(cay_plan(), "qgc", tmp_path, altitude_m=-5)
 
@@ -392,11 +404,36 @@ def test_plot_geojson_rejects_other_files(tmp_path):
 
 
 def test_no_temporary_files_are_left(tmp_path):
-    """Exports leave only the files they return in the output directory."""
+    """Exports leave only the files they return in the output directory, and the record of them; one
+    plan's exports in every format stay side by side."""
     paths = set()
     for fmt in ("qgc", "wpl", "kml", "geojson"):
         paths |= set(export_plan(cay_plan(), fmt, tmp_path))
-    assert set(tmp_path.iterdir()) == paths
+    assert set(tmp_path.iterdir()) == paths | {tmp_path / ".sand-cay_exact.missions.json"}
+    assert len(paths) == 6
+
+
+def test_another_plan_under_the_same_name_replaces_every_format(tmp_path):
+    """A second plan exported under the same stem removes the first plan's files in every format (an
+    operator must not find two plans' missions side by side), says so, and keeps other files."""
+    first = {p for fmt in ("wpl", "kml") for p in export_plan(cay_plan(), fmt, tmp_path)}
+    other = tmp_path / "notes.kml"
+    other.write_text("mine")
+    second = copy.deepcopy(cay_plan())
+    second["solve_seconds"] = 99.0  # another plan of the same instance and method
+    lines = []
+    written = export_plan(second, "qgc", tmp_path, say=lines.append)
+    assert sorted(p.name for p in tmp_path.iterdir()) == sorted(
+        [*(p.name for p in written), other.name, ".sand-cay_exact.missions.json"])
+    assert len(lines) == len(first) and all("another plan" in line for line in lines)
+
+
+def test_a_failed_write_changes_no_file(tmp_path):
+    """A folder in the way of one mission file: one sentence, and none of the set is written."""
+    (tmp_path / "sand-cay_exact_uav2.plan").mkdir()
+    with pytest.raises(InputError, match="a folder of that name is in the way"):
+        export_plan(cay_plan(), "qgc", tmp_path)
+    assert [p.name for p in tmp_path.iterdir()] == ["sand-cay_exact_uav2.plan"]
 
 
 def test_a_second_export_removes_the_missions_it_does_not_fly(tmp_path):
@@ -412,7 +449,7 @@ def test_a_second_export_removes_the_missions_it_does_not_fly(tmp_path):
     written = export_plan(fewer, "qgc", tmp_path, say=lines.append)
     assert [p.name for p in written] == [first.name.replace("_uav2", "_uav1")]
     assert not first.exists() and other.exists() and sorted(p.name for p in tmp_path.iterdir()) == sorted(
-        [written[0].name, other.name])
+        [written[0].name, other.name, ".sand-cay_exact.missions.json"])
     assert len(lines) == 1 and first.name in lines[0]
 
 

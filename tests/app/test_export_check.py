@@ -104,3 +104,22 @@ def test_hand_edited_fleet_values_with_a_new_checksum_are_refused(cay_plan, tmp_
     with pytest.raises(PlanRejected, match="cannot become a mission"):
         export_plan(bad, "qgc", tmp_path)
     assert list(tmp_path.iterdir()) == []
+
+
+def test_solve_export_flags_and_outputs_as_one_set(tmp_path):
+    """solve: --origin/--altitude without --export are refused (they would be ignored); --export names
+    the mission files it wrote; a folder in the way of one output writes none of them, in one sentence."""
+    from conftest import assert_one_line_error
+
+    assert_one_line_error(cli("solve", CAY, "--altitude", "90"), "--altitude is for the mission files of --export")
+    assert_one_line_error(cli("solve", CAY, "--origin", "1,2"), "--origin is for the mission files of --export")
+    out = tmp_path / "out"
+    proc = cli("solve", CAY, "--out", out, "--export", "wpl", "--quiet")
+    assert proc.returncode == 0, proc.stderr
+    written = sorted(p.name for p in out.glob("*.waypoints"))
+    assert written and proc.stderr.count("wrote ") == 1 and all(name in proc.stderr for name in written)
+    blocked = tmp_path / "blocked"
+    (blocked / f"{CAY.stem}_auto.html").mkdir(parents=True)
+    assert_one_line_error(cli("solve", CAY, "--out", blocked, "--export", "qgc", "--quiet"), "in the way")
+    assert [p.name for p in blocked.iterdir()] == [f"{CAY.stem}_auto.html"]
+    assert_one_line_error(cli("export", out / f"{CAY.stem}_auto.json", "--format", "kml", "--out", ""), "--out")

@@ -8,6 +8,8 @@ draws an exported GeoJSON file, so the picture shows what was exported.
 
 from __future__ import annotations
 
+import hashlib
+import json
 import re
 from pathlib import Path
 
@@ -24,7 +26,8 @@ __all__ = ["FORMATS", "colour", "export_plan", "plot_geojson"]
 
 def export_plan(plan: dict, fmt: str, out_dir, *, origin: tuple[float, float] | None = None,
                 altitude_m: float | None = None, plan_name: str | None = None,
-                firmware: str = "px4", check: bool = True, say=None) -> list[Path]:
+                firmware: str = "px4", check: bool = True, say=None,
+                along: list[tuple[Path, bytes]] = ()) -> list[Path]:
     """Write a solved plan as mission files for ground stations or map viewers.
 
     Parameters
@@ -47,9 +50,12 @@ def export_plan(plan: dict, fmt: str, out_dir, *, origin: tuple[float, float] | 
         Refuse a plan that :func:`cppmodel.plans.planfile.verify_plan` rejects (edited,
         without routes, failing the checker). Only tests of the format writers turn it off.
     say : callable, optional
-        Gets one line per mission file of an earlier export under the same stem that this
-        plan does not write (a UAV or sortie it does not fly): such files are removed, so
-        that the folder holds only this plan's missions.
+        Gets one line per file of an earlier export under the same stem that this export
+        does not keep (a UAV or sortie this plan does not fly, any format of another plan):
+        such files are removed, so that the folder holds only this plan's missions.
+    along : list of (path, bytes)
+        Other files to write in the same set (``solve``'s plan JSON, turning points, map):
+        all of them and the missions are written whole, or none is.
 
     Returns
     -------
@@ -76,24 +82,66 @@ def export_plan(plan: dict, fmt: str, out_dir, *, origin: tuple[float, float] | 
             raise PlanRejected(f"plan {name} cannot become a mission: " + "; ".join(problems) + ".")
     m = Mission(plan, origin, altitude_m, plan_name)
     out = Path(out_dir)
+    files = mission_files(m, fmt, out, firmware)
+    paths = cio.write_files([*along, *files])[len(along):]
+    for old in stale_missions(out, m.stem, _identity(plan), fmt, paths):  # after the new ones are whole
+        old.unlink(missing_ok=True)
+        if say is not None:
+            say(f"removed {old}, a mission file of an earlier export under this name (of another plan, or of a UAV "
+                "or sortie this plan does not fly)")
+    _record(out, m.stem, _identity(plan), fmt, paths)
+    return paths
+
+
+def mission_files(m: Mission, fmt: str, out: Path, firmware: str = "px4") -> list[tuple[Path, bytes]]:
+    """The files of one export, as (path, bytes): written together or not at all."""
     if fmt in ("qgc", "wpl"):
-        ext = ".plan" if fmt == "qgc" else ".waypoints"
-        paths = [cio.write_json(out / f"{m.stem}_{sfx}{ext}", qgc(m, u, firmware)) if fmt == "qgc" else
-                 cio.write_text(out / f"{m.stem}_{sfx}{ext}", wpl(m, u)) for sfx, u in missions(m)]
-        for old in stale_missions(out, m.stem, ext, paths):  # after the new ones are whole
-            old.unlink()
-            if say is not None:
-                say(f"removed {old}, a mission of an earlier export under this name that this plan does not fly")
-        return paths
+        ext = EXTENSIONS[fmt]
+        return [(out / f"{m.stem}_{sfx}{ext}", cio.json_bytes(qgc(m, u, firmware)) if fmt == "qgc" else
+                 wpl(m, u).encode("utf-8")) for sfx, u in missions(m)]
     if fmt == "kml":
-        return [cio.write_text(out / f"{m.stem}.kml", kml(m))]
-    return [cio.write_json(out / f"{m.stem}.geojson", geojson(m))]
+        return [(out / f"{m.stem}.kml", kml(m).encode("utf-8"))]
+    return [(out / f"{m.stem}.geojson", cio.json_bytes(geojson(m)))]
 
 
-def stale_missions(out: Path, stem: str, ext: str, written: list[Path]) -> list[Path]:
-    """Files in ``out`` named as this export names its missions (``STEM_uavK[_sortieJ]EXT``) but not written now."""
+EXTENSIONS = {"qgc": ".plan", "wpl": ".waypoints", "kml": ".kml", "geojson": ".geojson"}
+
+
+def _identity(plan: dict) -> str:
+    """Which plan this is: its ``plan_sha256``, else a hash of its JSON."""
+    sha = plan.get("plan_sha256")
+    return sha if isinstance(sha, str) else hashlib.sha256(json.dumps(plan, sort_keys=True).encode()).hexdigest()
+
+
+def _record_path(out: Path, stem: str) -> Path:
+    return out / f".{stem}.missions.json"
+
+
+def _recorded(out: Path, stem: str) -> dict:
+    """The record of the last export under ``stem`` in ``out``: the plan and its files per format."""
+    try:
+        rec = json.loads(_record_path(out, stem).read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return {}
+    return rec if isinstance(rec, dict) and isinstance(rec.get("files"), dict) else {}
+
+
+def _record(out: Path, stem: str, plan: str, fmt: str, written: list[Path]) -> None:
+    rec = _recorded(out, stem)
+    files = rec["files"] if rec.get("plan") == plan else {}
+    cio.write_json(_record_path(out, stem), {"plan": plan, "files": {**files, fmt: sorted(p.name for p in written)}})
+
+
+def stale_missions(out: Path, stem: str, plan: str, fmt: str, written: list[Path]) -> list[Path]:
+    """Files in ``out`` named as an export under ``stem`` names its files, in any format
+    (``STEM_uavK[_sortieJ].plan``/``.waypoints``, ``STEM.kml``, ``STEM.geojson``), that are
+    neither written now nor another format's export of this same plan (``.STEM.missions.json``
+    records the last exports): the folder then holds one plan's missions under a stem."""
     if not out.is_dir():
         return []
-    pattern = re.compile(re.escape(stem) + r"_uav\d+(_sortie\d+)?" + re.escape(ext) + "$")
+    rec = _recorded(out, stem)
     keep = {p.name for p in written}
+    if rec.get("plan") == plan:
+        keep |= {n for f, names in rec["files"].items() if f != fmt and isinstance(names, list) for n in names}
+    pattern = re.compile(re.escape(stem) + r"(_uav\d+(_sortie\d+)?\.(plan|waypoints)|\.kml|\.geojson)")
     return sorted(p for p in out.iterdir() if p.is_file() and p.name not in keep and pattern.fullmatch(p.name))

@@ -30,10 +30,7 @@ class Mission:
         self.name = repr(str(plan.get("instance") or plan_name or "plan"))
         self.stem = file_stem(plan, plan_name)
         self.lonlat = _converter(plan, self.name, origin)
-        self.altitude = _positive(
-            altitude_m if altitude_m is not None else plan.get("altitude_m"),
-            f"plan {self.name} has no altitude_m; give --altitude METRES (height above the launch point).",
-            "is not an altitude; give --altitude as a positive number of metres above the launch point.")
+        self._altitudes = altitude_m, plan.get("altitude_m")
         self.launch = self.lonlat([self.point(plan.get("launch"), "launch")])[0]
         area = as_dict(plan.get("area"))
         rings = [area["polygon"], *(area.get("holes") or [])] if area.get("polygon") else []
@@ -56,6 +53,11 @@ class Mission:
         if not self.uavs:
             raise InputError(f"plan {self.name} has no UAV routes to export (status {plan.get('status')}); "
                              "export a plan whose status is optimal or feasible.")
+
+    @property
+    def altitude(self) -> float:
+        """The altitude the missions fly at (:func:`flight_altitude`); GeoJSON, which has none, never asks."""
+        return flight_altitude(*self._altitudes, self.name)
 
     def point(self, value: Any, where: str) -> Point:
         """Validate one ``[x, y]`` pair of finite numbers (not yet converted)."""
@@ -139,9 +141,33 @@ def file_stem(plan: dict, plan_name: str | None) -> str:
     return "_".join(parts) or "plan"
 
 
-def preflight(name: str, crs: str | None, origin: Sequence[float] | None, altitude_m: float | None) -> None:
-    """Check, before any solving, what an export of a plan with this ``crs`` and altitude will need."""
+MAX_ALTITUDE_M = 10_000.0  # above any UAV's ceiling: a slip (feet for metres, a zero too many)
+
+
+def flight_altitude(given: Any, planned: Any, name: str) -> float:
+    """The missions' altitude above the launch point: ``given`` (``--altitude``), else ``planned``
+    (the plan's ``altitude_m``, the camera's, for which eq 1 sized the footprint and the rows'
+    spacing). Lower than ``planned`` is refused: the footprint shrinks with height, so the strips
+    would leave gaps. Higher is allowed (more overlap, coarser ground resolution)."""
+    alt = _positive(given if given is not None else planned,
+                    f"plan {name} has no altitude_m; give --altitude METRES (height above the launch point).",
+                    "is not an altitude; give --altitude as a positive number of metres above the launch point.")
+    if alt > MAX_ALTITUDE_M:
+        raise InputError(f"--altitude {alt:g} m is not a flight altitude (more than {MAX_ALTITUDE_M:g} m); "
+                         "give metres above the launch point.")
+    low = isinstance(planned, (int, float)) and math.isfinite(planned) and alt < planned * (1 - 1e-9)
+    if given is not None and low:
+        raise InputError(f"--altitude {alt:g} m is below the {planned:g} m the rows of plan {name} are spaced for: "
+                         "the camera's footprint shrinks with height, so its strips would leave gaps; fly at "
+                         f"{planned:g} m or higher, or plan the instance with the camera at the altitude you need.")
+    return alt
+
+
+def preflight(name: str, crs: str | None, origin: Sequence[float] | None, altitude_m: float | None,
+              planned_m: float | None = None, fmt: str = "qgc") -> None:
+    """Check, before any solving, what an export of a plan with this ``crs`` and altitude will need
+    (``altitude_m``: ``--altitude``; ``planned_m``: the camera's; GeoJSON needs none)."""
     quoted = repr(name)
     _converter({"crs": crs}, quoted, origin)
-    _positive(altitude_m, f"plan {quoted} has no altitude_m; give --altitude METRES (height above the launch point).",
-              "is not an altitude; give --altitude as a positive number of metres above the launch point.")
+    if fmt != "geojson":
+        flight_altitude(altitude_m, planned_m, quoted)
