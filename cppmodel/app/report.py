@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from pathlib import Path
 from typing import TYPE_CHECKING
 
 from cppmodel.pipeline import Run
@@ -15,13 +16,19 @@ def _r(x, nd=6):
     return None if x is None else round(float(x), nd)
 
 
+def _resolved(path: str) -> str:
+    """``path`` made absolute when it names a file (a label, such as a campaign's, stays as it is)."""
+    p = Path(path)
+    return str(p.resolve()) if p.is_file() else path
+
+
 def plan_dict(run: Run) -> dict:
     """The plan JSON of ``cppmodel solve --json`` (routes in the instance's coordinates)."""
     inst, plan = run.inst, run.plan
     out = inst.to_output
     d = {
         "instance": inst.name,
-        "instance_file": inst.path,
+        "instance_file": _resolved(inst.path),  # absolute: export checks the file from any folder
         "method": plan.method,
         "solver": plan.solver,
         "status": plan.status,

@@ -137,13 +137,26 @@ def line_rows(poly: Polygon, lines: Lines, extend: bool,
 
 def band_spans(poly: Polygon, lines: Lines, j: int) -> list[list[tuple[float, float]]]:
     """For each segment of line ``j``: its extended span, then the spans of the orphan band parts
-    nearest to it (parts of the band that meet no segment of the line)."""
+    nearest to it (parts of the band that meet no segment of the line).
+
+    A part of the band that meets several segments (it runs around a hole, or a bay, that cuts
+    the line) is covered only by flying across the gap between them: those segments become one
+    row (with any segment between them), listed with the first of them, and the others list
+    nothing (stretched each to the part's span, they would be the same row twice)."""
     u, n = direction(lines.angle_deg)
     o, d = lines.offsets[j], lines.spacing_m
     local = shapely.affinity.affine_transform(poly, [u[0], u[1], n[0], n[1], 0.0, 0.0])
     minx, _, maxx, _ = local.bounds
     band = local.intersection(box(minx - 1, o - d / 2, maxx + 1, o + d / 2))
     spans = [[list(s)] for s in lines.spans[j]]
+    head = list(range(len(spans)))  # the first segment of the row each segment is flown in
+
+    def first(k: int) -> int:
+        while head[k] != k:
+            k = head[k]
+        return k
+
+    orphans = []
     for piece in getattr(band, "geoms", [band]):
         if piece.is_empty or piece.area <= 0:
             continue
@@ -152,7 +165,17 @@ def band_spans(poly: Polygon, lines: Lines, j: int) -> list[list[tuple[float, fl
                     if piece.distance(LineString([(ta, o), (tb, o)])) <= 1e-6]
         for k in touching:
             spans[k][0] = [min(spans[k][0][0], bx0), max(spans[k][0][1], bx1)]
+        for k in range(touching[0] + 1, touching[-1] + 1) if touching else ():  # and every segment between
+            a, b = first(touching[0]), first(k)
+            head[max(a, b)] = min(a, b)
         if not touching and spans:
-            near = min(range(len(spans)), key=lambda k: max(lines.spans[j][k][0] - bx1, bx0 - lines.spans[j][k][1]))
-            spans[near].append([bx0, bx1])
+            orphans.append((min(range(len(spans)), key=lambda k: max(lines.spans[j][k][0] - bx1,
+                                                                     bx0 - lines.spans[j][k][1])), [bx0, bx1]))
+    for k in range(len(spans)):
+        r = first(k)
+        if r != k:
+            spans[r][0] = [min(spans[r][0][0], spans[k][0][0]), max(spans[r][0][1], spans[k][0][1])]
+            spans[k] = []
+    for k, span in orphans:
+        spans[first(k)].append(span)
     return [[(float(a), float(b)) for a, b in sp] for sp in spans]

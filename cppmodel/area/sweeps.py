@@ -65,6 +65,7 @@ def ordered(poly: Polygon, lines: Lines, extend: bool = False) -> list[Row]:
     """The rows of ``lines`` chain by chain, chains in the order with the shortest jumps."""
     keys = chains(poly, lines)
     blocks = [line_rows(poly, lines, extend, chain) for chain in keys]
+    blocks = [b for b in blocks if b]  # a chain whose segments were all flown in a row across a hole
     return flatten(blocks, order_blocks(blocks))
 
 

@@ -123,3 +123,18 @@ def test_solve_export_flags_and_outputs_as_one_set(tmp_path):
     assert_one_line_error(cli("solve", CAY, "--out", blocked, "--export", "qgc", "--quiet"), "in the way")
     assert [p.name for p in blocked.iterdir()] == [f"{CAY.stem}_auto.html"]
     assert_one_line_error(cli("export", out / f"{CAY.stem}_auto.json", "--format", "kml", "--out", ""), "--out")
+
+
+def test_an_edited_instance_is_seen_from_any_folder(tmp_path):
+    """The plan names its instance file absolutely, so export sees an edit made after solving from
+    whatever folder it runs in (it used to check the name as typed, relative to the folder)."""
+    inst = tmp_path / "cay.toml"
+    inst.write_text(CAY.read_text(encoding="utf-8"), encoding="utf-8")
+    d, proc = cli_json("solve", "cay.toml", cwd=tmp_path)
+    assert proc.returncode == 0, proc.stderr
+    assert d["instance_file"] == str(inst)
+    plan = tmp_path / "plan.json"
+    plan.write_text(json.dumps(d), encoding="utf-8")
+    inst.write_text(inst.read_text(encoding="utf-8") + "\n# edited\n", encoding="utf-8")
+    proc = cli("export", plan, "--format", "kml", "--out", tmp_path / "m", cwd=CAY.parent)
+    assert proc.returncode == 1 and "changed after the plan was made" in proc.stderr

@@ -10,6 +10,7 @@ rows of eq 2's rule.
 from __future__ import annotations
 
 import importlib.util
+from dataclasses import replace
 import itertools
 import math
 import random
@@ -22,7 +23,7 @@ from conftest import INSTANCES, ROOT, convex_polygons, make_instance
 from cppmodel.area.cells import decompose, reflex_vertices
 from cppmodel.area.geometry import area_polygon, covered_fraction, generate_rows
 from cppmodel.area.lines import sweep_lines
-from cppmodel.area.model import SWEEP_METHODS, Row
+from cppmodel.area.model import SWEEP_METHODS, Row, distinct_points
 from cppmodel.area.order import chains, order_blocks
 from cppmodel.area.reader import load_instance
 from cppmodel.area.modes import plan_sweep
@@ -122,9 +123,27 @@ def test_rows_lie_in_the_area_and_end_on_its_boundary(mode, k):
 @pytest.mark.parametrize("mode", SWEEP_METHODS)
 @pytest.mark.parametrize("k", range(len(SHAPES)))
 def test_extended_rows_cover_the_area(mode, k):
-    """Every mode with extend_rows: the footprint strips cover the whole area, bays and holes included."""
+    """Every mode with extend_rows: the footprint strips cover the whole area, bays and holes included,
+    and no two rows share an end (a row stretched across a hole is flown once, not once per segment)."""
     s = plan_sweep(SHAPES[k], L, C, mode, True)
     assert covered_fraction(SHAPES[k], s.rows, L) >= 1 - 1e-9
+    distinct_points((-1e6, -1e6), s.rows, "extended rows")
+
+
+def test_a_row_stretched_across_a_thin_hole_is_one_row():
+    """A hole thinner than a band cuts one line in two; stretching both segments over the band around
+    the hole made them the same row twice, which solve then refused as bad input (found by a walkthrough).
+    Now they are one row across the hole, the area is covered and the instance solves."""
+    inst = instance([(0, 0), (2000, 0), (2000, 1000), (0, 1000)], holes=[[(500, 470), (1500, 470), (1500, 560),
+                                                                          (500, 560)]],
+                    sweep="calipers", extend_rows=True)
+    s = generate_rows(replace(inst, sensor=replace(inst.sensor, footprint_m=100.0, overlap=0.2)))
+    assert len(s.rows) == s.n_rows == 13  # one row per line, the cut one included
+    assert covered_fraction(area_polygon(inst), s.rows, 100.0) >= 1 - 1e-9
+    distinct_points(inst.launch, s.rows, "extended rows")
+    plain = generate_rows(replace(inst, extend_rows=False, sensor=replace(inst.sensor, footprint_m=100.0,
+                                                                               overlap=0.2)))
+    assert len(plain.rows) == 14  # without extend_rows the cut line is two rows
 
 
 def test_modes_choose_what_they_say():
