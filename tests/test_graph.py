@@ -6,6 +6,8 @@ import math
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from conftest import SPEED_M_PER_MIN, make_instance, rows_instance, graph_of
 from cppmodel.graph import Graph
@@ -96,3 +98,19 @@ def test_dat_file_loads_into_the_coverage_model(tmp_path, speeds):
             assert from_dat.C[i, j] == pytest.approx(from_dict.C[i, j])
             for k in (1, 2):
                 assert from_dat.V[i, j, k] == pytest.approx(float(g.speeds[k - 1, i - 1, j - 1]))
+
+
+@settings(max_examples=60, deadline=None)
+@given(seed=st.integers(0, 10_000), rows=st.integers(2, 400), k=st.integers(1, 10), long=st.booleans())
+def test_grid_neighbours_are_the_brute_force_ones(seed, rows, k, long):
+    """Row neighbours from the grid (above 1,500 rows) equal those of all pairs, ties by index: rows
+    short or spanning the area (whose box of both ends the grid once searched, 19 s at 3,970 rows),
+    on whole metres so that ties occur."""
+    from cppmodel.routing.arcs import _brute, _grid
+
+    rng = np.random.default_rng(seed)
+    a = rng.integers(0, 60, size=(rows, 2)).astype(float) * 25.0
+    b = a + (rng.integers(1, 60, size=(rows, 1)) * [1500.0, 0.0] if long else rng.integers(-3, 4, size=(rows, 2)) * 25.0)
+    ends = np.stack([a, b], axis=1)
+    k = min(k, rows - 1)
+    assert _grid(ends, k) == _brute(ends, k)

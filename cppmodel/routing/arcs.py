@@ -125,9 +125,13 @@ def row_neighbours(graph: Graph, k: int = 8) -> list[list[int]]:
     if k <= 0:
         return [[] for _ in range(R)]
     ends = graph.points[1:].reshape(R, 2, 2)
-    if R <= 1500:
-        return _brute(ends, k)
-    lo, hi = graph.points[1:].min(axis=0), graph.points[1:].max(axis=0)
+    return _brute(ends, k) if R <= 1000 else _grid(ends, k)
+
+
+def _grid(ends: np.ndarray, k: int) -> list[list[int]]:
+    """The same lists from a grid of cells of about one row end each (O(R k) for spread ends)."""
+    R = len(ends)
+    lo, hi = ends.reshape(-1, 2).min(axis=0), ends.reshape(-1, 2).max(axis=0)
     span = np.maximum(hi - lo, 1e-9)
     cell = max(float(np.sqrt(span[0] * span[1] / max(R, 1))), float(span.max()) / max(2 * R, 1), 1e-9)
     grid: dict[tuple[int, int], list[int]] = {}
@@ -141,7 +145,7 @@ def row_neighbours(graph: Graph, k: int = 8) -> list[list[int]]:
 
 
 def _brute(ends: np.ndarray, k: int, chunk: int = 128) -> list[list[int]]:
-    """The same lists by chunks of all pairs (O(R^2) time, O(chunk R) memory): faster for small R."""
+    """The same lists by chunks of all pairs (O(R^2 log R) time, O(chunk R) memory): faster for small R."""
     R = len(ends)
     out: list[list[int]] = []
     for lo in range(0, R, chunk):
@@ -153,22 +157,27 @@ def _brute(ends: np.ndarray, k: int, chunk: int = 128) -> list[list[int]]:
                 dy = blk[:, a, 1][:, None] - ends[None, :, b, 1]
                 np.minimum(d, np.hypot(dx, dy), out=d)
         d[np.arange(len(blk)), lo + np.arange(len(blk))] = np.inf
-        part = np.sort(np.argpartition(d, k - 1, axis=1)[:, :k], axis=1)  # k <= R - 1: never the row itself
-        order = np.argsort(np.take_along_axis(d, part, axis=1), axis=1, kind="stable")  # ties by index
-        out += np.take_along_axis(part, order, axis=1).tolist()
+        out += np.argsort(d, axis=1, kind="stable")[:, :k].tolist()  # ties by index; k <= R - 1: never r itself
     return out
 
 
 def _nearest(r: int, ends: np.ndarray, grid: dict, cx, cy, cell: float, k: int, gmax: int) -> list[int]:
-    """The ``k`` rows nearest to row ``r`` (end to end), by growing rings of grid cells."""
+    """The ``k`` rows nearest to row ``r`` (end to end), by growing rings of grid cells around each of
+    its two ends (not around the box of both: a long row's box spans the area, and its cells were
+    visited for every row, 19 s at 3,970 rows)."""
     found: set[int] = set()
     ring = 0
     while True:
-        for gx in range(min(cx) - ring, max(cx) + ring + 1):
-            for gy in range(min(cy) - ring, max(cy) + ring + 1):
-                if ring and min(cx) - ring < gx < max(cx) + ring and min(cy) - ring < gy < max(cy) + ring:
-                    continue  # inside the previous ring
-                found.update(grid.get((gx, gy), ()))
+        for ex, ey in ((int(cx[0]), int(cy[0])), (int(cx[1]), int(cy[1]))):
+            if ring == 0:
+                found.update(grid.get((ex, ey), ()))
+                continue
+            for gx in range(ex - ring, ex + ring + 1):  # the ring's top and bottom rows of cells
+                found.update(grid.get((gx, ey - ring), ()))
+                found.update(grid.get((gx, ey + ring), ()))
+            for gy in range(ey - ring + 1, ey + ring):  # and its sides
+                found.update(grid.get((ex - ring, gy), ()))
+                found.update(grid.get((ex + ring, gy), ()))
         found.discard(r)
         # every row within ring * cell of an end of r has been seen
         if len(found) >= k and ring > 0 or ring > gmax:
