@@ -231,6 +231,9 @@ def cmd_evaluate(args) -> int:
         for u in rep["uavs"]:
             print(f"  UAV {u['uav']}: delay {u['launch_delay_min']:.3f}  flight {u['flight_min']:.4f}  "
                   f"time {u['time_min']:.4f}  rows {u['rows']}")
+        for t in rep["targets"]:
+            when = "not searched" if t["uav"] is None else f"UAV {t['uav']} at {t['detection_time_min']:.4f} min"
+            print(f"  target {t['name']} (priority {t['priority']}): row {t['row']}, {when}")
         for n in rep["notes"]:
             print(f"  note: {n}")
         for p in rep["problems"]:

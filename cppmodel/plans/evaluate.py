@@ -9,6 +9,10 @@ to) it, and the report says so. Times come from the coordinates as given:
 The check matches each consecutive pair of turning points to a row within ``tolerance_m``
 (published coordinates are rounded, regenerated rows differ by metres): every row must be
 flown exactly once and whole.
+
+A plan written by ``solve`` also states its times and rows; where they are not what its
+routes fly, the report says so in a note (an edited figure). With targets, the report
+gives each target's search row, UAV and detection time along the routes as given.
 """
 
 from __future__ import annotations
@@ -20,6 +24,9 @@ from cppmodel.errors import InputError
 from cppmodel.area.geometry import generate_rows
 from cppmodel.area.model import Instance
 from cppmodel.plans.plan import Plan, UavRoute
+from cppmodel.plans.targets import target_reports
+
+STATED_TOL_MIN = 1e-4  # a stated time further than this from the routes' (solve rounds to 1e-6)
 
 
 def evaluate(inst: Instance, data: dict, *, operators: int | None = None, tolerance_m: float = 5.0) -> dict:
@@ -35,8 +42,13 @@ def evaluate(inst: Instance, data: dict, *, operators: int | None = None, tolera
     o = operators if operators is not None else data.get("operators", inst.fleet.operators)
     if isinstance(o, bool) or not isinstance(o, int) or o < 1:
         raise InputError(f"operators must be a positive integer, got {o!r}.")
+    named = data.get("instance")
+    if isinstance(named, str) and named != inst.name:
+        raise InputError(f"{inst.path}: this is instance {inst.name!r}, and the plan is of instance {named!r}; "
+                         "evaluate a plan on its own instance file.")
     inst = inst.with_fleet(operators=o)
-    rows = generate_rows(inst).rows
+    sweep = generate_rows(inst)
+    rows = sweep.rows
     graph = inst.graph(rows)
     launch = inst.launch
     to_local = inst.projector.to_local if inst.projector is not None else (lambda pts: pts)
@@ -57,8 +69,13 @@ def evaluate(inst: Instance, data: dict, *, operators: int | None = None, tolera
     makespan = max(u.time_min for u in routes)
     plan = Plan(inst.name, "evaluate", "feasible", makespan, None, None, 0.0, tuple(routes))
     problems = plan_problems(plan, graph, tol_m=tolerance_m)
+    notes += _stated(data, makespan, routes)
+    targets = () if problems or not inst.targets else target_reports(  # on the rows' own ends
+        inst, rows, graph, _snapped(plan, graph, tolerance_m), inst.target_rule, sweep.footprint_m)
     return {"instance": inst.name, "operators": o, "makespan_min": makespan, "valid": not problems,
             "problems": problems, "notes": notes,
+            "targets": [{"name": t.name, "priority": t.priority, "row": t.row, "uav": t.uav,
+                         "detection_time_min": t.detection_time_min} for t in targets],
             "uavs": [{"uav": u.uav, "launch_delay_min": u.launch_delay_min, "flight_min": u.flight_min,
                       "time_min": u.time_min, "rows": list(u.rows), "reversed": list(u.reversed),
                       "sorties": list(u.sorties)} for u in routes]}
@@ -73,3 +90,38 @@ def _timed(k: int, pts: list, graph, v: float, tol_m: float) -> UavRoute:
     swaps = (graph.battery_swap_min or 0.0) * (len(sorties) - 1)
     return UavRoute(k, tuple(r for r, _ in seq), tuple(rv for _, rv in seq), tuple(pts), delay, sum(flights),
                     sum(flights) + delay + swaps, tuple(flights) if len(flights) > 1 else ())
+
+
+def _snapped(plan: Plan, graph, tol_m: float) -> Plan:
+    """The plan with each route point within ``tol_m`` of a row end moved onto it (the points as
+    given are rounded, or converted from lon/lat)."""
+    import numpy as np
+    from dataclasses import replace
+
+    ends = graph.points[1:]
+
+    def snap(p):
+        d = np.hypot(*(ends - p).T)
+        i = int(np.argmin(d))
+        return tuple(map(float, ends[i])) if d[i] <= tol_m else p
+
+    return replace(plan, uavs=tuple(replace(u, route=tuple(snap(p) for p in u.route)) for u in plan.uavs))
+
+
+def _stated(data: dict, makespan: float, routes: list[UavRoute]) -> list[str]:
+    """Notes where the plan's stated makespan, UAV times or rows are not what its routes fly."""
+    def number(v):
+        return float(v) if isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) else None
+
+    out = []
+    said = number(data.get("makespan_min"))
+    if said is not None and abs(said - makespan) > STATED_TOL_MIN:
+        out.append(f"the plan states a makespan of {said:.4f} min; its routes fly {makespan:.4f} min")
+    for u, d in zip(routes, data["uavs"]):
+        for key, label, value in (("time_min", "time", u.time_min), ("flight_min", "flight", u.flight_min)):
+            said = number(d.get(key))
+            if said is not None and abs(said - value) > STATED_TOL_MIN:
+                out.append(f"the plan states UAV {u.uav}'s {label} as {said:.4f} min; its route flies {value:.4f} min")
+        if isinstance(d.get("rows"), list) and d["rows"] != list(u.rows):
+            out.append(f"the plan lists UAV {u.uav}'s rows as {d['rows']}; its route flies rows {list(u.rows)}")
+    return out

@@ -260,3 +260,35 @@ def test_solve_then_evaluate_round_trip_keeps_operators(tmp_path):
         rep = _json.loads(e.stdout)
         assert rep["operators"] == ops and rep["valid"]
         assert rep["makespan_min"] == pytest.approx(plan["makespan_min"], abs=1e-5)
+
+
+def test_evaluate_reports_targets_and_what_the_plan_misstates(tmp_path):
+    """A solved plan with targets: evaluate gives each target's row, UAV and detection time as solve
+    did; an edited makespan, UAV time or row list is a note; a plan of another instance is one
+    sentence, exit 2."""
+    inst = INSTANCES / "hongxiu.toml"
+    d, proc = cli_json("solve", inst, "--method", "priority-exact")
+    assert proc.returncode == 0, proc.stderr
+    plan = tmp_path / "plan.json"
+    plan.write_text(json.dumps(d), encoding="utf-8")
+    rep, proc = cli_json("evaluate", inst, plan)
+    assert rep["valid"] and rep["notes"] == [], rep["notes"]
+    assert [(t["name"], t["row"], t["uav"]) for t in rep["targets"]] == [
+        (t["name"], t["row"], t["uav"]) for t in d["targets"]]
+    assert [t["detection_time_min"] for t in rep["targets"]] == pytest.approx(
+        [t["detection_time_min"] for t in d["targets"]], abs=1e-5)
+    edited = json.loads(json.dumps(d))
+    edited["makespan_min"] += 1.0
+    edited["uavs"][0]["time_min"] += 1.0
+    edited["uavs"][0]["rows"] = edited["uavs"][0]["rows"][::-1]
+    plan.write_text(json.dumps(edited), encoding="utf-8")
+    rep, _ = cli_json("evaluate", inst, plan)
+    assert rep["valid"] and len(rep["notes"]) == 3
+    assert "states a makespan" in rep["notes"][0] and "UAV 1's time" in rep["notes"][1]
+    assert "UAV 1's rows" in rep["notes"][2]
+    other = json.loads(json.dumps(d)) | {"instance": "Jinghong Island"}
+    plan.write_text(json.dumps(other), encoding="utf-8")
+    from conftest import assert_one_line_error
+
+    assert_one_line_error(cli("evaluate", inst, plan), "the plan is of instance 'Jinghong Island'")
+
