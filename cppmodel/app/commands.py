@@ -55,15 +55,17 @@ def cmd_rows(args) -> int:
     s, _ = choose_rows(inst, None if args.quiet else _progress)
     rows = [{"start": a, "end": b, **({"label": r.label} if r.label else {})}
             for r, (a, b) in ((r, inst.to_output([r.start, r.end])) for r in s.rows)]
+    covered = (covered_fraction(area_polygon(inst), s.rows, s.footprint_m)
+               if inst.polygon is not None and s.footprint_m else None)
     if args.json:
-        _print_json({**s.to_dict(), **s.choice(), "rows": rows})
+        _print_json({**s.to_dict(), **s.choice(), "covered_fraction": covered, "rows": rows})
         return 0
     print(f"{inst.name}  ({inst.path})")
     print(f"sweep angle {s.sweep_angle_deg:.4f} deg   h_min {s.h_min_m:.3f} m   N_l {s.n_rows}   "
           f"d_l {s.spacing_m:.3f} m   footprint {'-' if s.footprint_m is None else f'{s.footprint_m:.3f}'} m"
           + (f"   {len(s.rows)} segments" if len(s.rows) != s.n_rows else ""))
-    if inst.polygon is not None and s.footprint_m:
-        print(f"covered fraction of the area: {covered_fraction(area_polygon(inst), s.rows, s.footprint_m):.4f}")
+    if covered is not None:
+        print(f"covered fraction of the area: {covered:.4f}")
     nd = 7 if inst.crs is not None else 2  # lon/lat needs decimals
     w = nd + 6
     print(f"{'row':>4} {'start x':>{w}} {'start y':>{w}} {'end x':>{w}} {'end y':>{w}} {'length m':>9}  label")

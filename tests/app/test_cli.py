@@ -107,7 +107,9 @@ def test_rows_json(island, n):
     """`rows --json` prints exactly one JSON object with the documented keys, the angle in [0, 180)."""
     d, proc = cli_json("rows", INSTANCES / f"{island}.toml")
     assert proc.returncode == 0 and proc.stderr == ""
-    assert ROWS_KEYS <= set(d) and set(d) - ROWS_KEYS <= {"n_segments", "sweep", "sweep_requested", "cells"}
+    assert ROWS_KEYS <= set(d) and set(d) - ROWS_KEYS <= {"n_segments", "sweep", "sweep_requested", "cells",
+                                                          "covered_fraction"}
+    assert 0.9 < d["covered_fraction"] <= 1.0  # the strips' share of the area (row ends leave slivers)
     assert d["n_segments"] == len(d["rows"])
     assert 0.0 <= d["sweep_angle_deg"] < 180.0
     assert len(d["rows"]) == n
