@@ -33,6 +33,7 @@ from cppmodel.sortieplan import in_sorties, sortie_fleet
 from cppmodel.sortiesets import set_partition
 
 load_config = registry.load_config
+SWEEP_SHARE = 0.5  # of --time-limit, at most, for choosing the rows (the search among cell decompositions)
 SORTIE_FLEET_METHODS = ("fast", "auto")  # also plan each sortie as a UAV (cppmodel.sortieplan.sortie_fleet)
 
 
@@ -70,7 +71,11 @@ def run(inst: Instance, method: str, cfg: Config | None = None, *, seed: int = 0
     sweep_s = 0.0
     if sweep is None:
         check_size(inst, cfg.limits.max_rows)
-        sweep, sweep_s = choose_rows(inst, progress, "; --time-limit starts after it")
+        share = None if time_limit_s is None else time_limit_s * SWEEP_SHARE
+        sweep, sweep_s = choose_rows(inst, progress, "" if share is None else
+                                     f"; --time-limit gives it {share:g} s", wall_s=share)
+        if time_limit_s is not None:  # the method has what the row choice left, a tenth at least
+            time_limit_s = max(time_limit_s - sweep_s, time_limit_s * (1 - SWEEP_SHARE) / 5)
     if m.dense:
         check_dense(len(sweep.rows), inst.fleet.uavs, method, cfg.limits.max_dense_mb)
     graph = graph_of(inst, sweep.rows)
@@ -100,6 +105,9 @@ def run(inst: Instance, method: str, cfg: Config | None = None, *, seed: int = 0
     plan = _checked(plan, m, graph, problem.prio)
     if sweep_s:
         plan = plan.with_(stats={**plan.stats, "sweep_seconds": round(sweep_s, 3)})
+    if sweep.cut_short:
+        plan = plan.with_(message=f"{plan.message}; the time limit stopped the search for the sweep after "
+                                  f"{sweep_s:.1f} s (the best of the sweeps tried)")
     if plan.has_routes and inst.targets:
         plan = plan.with_(targets=target_reports(inst, sweep.rows, graph, plan, rule, sweep.footprint_m))
     return Run(inst, sweep, graph, plan, rule)
@@ -120,11 +128,13 @@ def _sortie_stages(plan: Plan, one_battery: Plan, problem: Problem, graph: Graph
     return plan.with_(message=f"{plan.message}; the time limit of {budget.wall_s:g} s left no time {skipped}")
 
 
-def choose_rows(inst: Instance, progress=None, aside: str = "") -> tuple[Sweep, float]:
+def choose_rows(inst: Instance, progress=None, aside: str = "", wall_s: float | None = None
+                ) -> tuple[Sweep, float]:
     """The instance's rows (:func:`generate_rows`) and the seconds it took to choose them.
 
     Where the area is concave and the sweep tries cell decompositions, ``progress`` is
-    told so if the choice lasts over 2 s (``aside`` is added to that line).
+    told so if the choice lasts over 2 s (``aside`` is added to that line). ``wall_s``
+    limits their search (the best sweep found then, ``cut_short``).
     """
     note = None
     if progress is not None and _decomposes(inst):  # said only if it lasts
@@ -135,7 +145,7 @@ def choose_rows(inst: Instance, progress=None, aside: str = "") -> tuple[Sweep, 
         note.start()
     t0 = time.perf_counter()
     try:
-        sweep = generate_rows(inst)
+        sweep = generate_rows(inst, None if wall_s is None else t0 + wall_s)
     finally:
         if note is not None:
             note.cancel()

@@ -13,6 +13,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import pandas as pd  # noqa: E402
 
 from cppmodel.app.colours import PALETTE, uav_colour  # noqa: E402
+from cppmodel.plans.checker import sorties_of  # noqa: E402
 from cppmodel.pipeline import Run  # noqa: E402
 
 
@@ -38,11 +39,12 @@ def plot_plan(run: Run, ax=None, title: str | None = None):
             continue
         c = uav_colour(u.uav)
         pts = u.route
-        ax.plot(*zip(*pts[1:-1]), color=c, lw=1.6, zorder=3,
-                label=f"UAV {u.uav}: {u.time_min:.2f} min (delay {u.launch_delay_min:g})")
-        for leg in ((pts[0], pts[1]), (pts[-2], pts[-1])):
-            ax.plot(*zip(*leg), color=c, lw=1.0, ls=":", zorder=3)
-        ax.scatter(*zip(*pts[1:-1]), color=c, s=10, zorder=4)
+        for i, s in enumerate(sorties_of(list(pts), inst.launch, 1e-6)):  # to and from each sortie dotted
+            ax.plot(*zip(*s[1:-1]), color=c, lw=1.6, zorder=3,
+                    label=f"UAV {u.uav}: {u.time_min:.2f} min (delay {u.launch_delay_min:g})" if i == 0 else None)
+            for leg in ((s[0], s[1]), (s[-2], s[-1])):
+                ax.plot(*zip(*leg), color=c, lw=1.0, ls=":", zorder=3)
+            ax.scatter(*zip(*s[1:-1]), color=c, s=10, zorder=4)
     for t in inst.targets:
         ax.scatter([t.position[0]], [t.position[1]], marker="s", s=60, facecolor="none",
                    edgecolor="red", lw=1.5, zorder=5)

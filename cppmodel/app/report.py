@@ -84,20 +84,25 @@ def _version() -> str:
 
 
 def turning_points(d: dict, **extra) -> "pandas.DataFrame":
-    """Each UAV's turning points in flown order (launch point excluded), like Appendix B.
+    """Each UAV's turning points in flown order (launch point excluded), like Appendix B, with the
+    sortie (1, 2, ... between battery swaps) that flies each.
 
     ``d`` is a plan dict (:func:`plan_dict`): points in the instance's own coordinates
     (lon/lat under ``x``, ``y`` for an instance with a ``crs``).
     """
     rows, places = [], 9 if d.get("crs") else 6  # degrees need 9 decimals for 0.1 mm; metres 6 for a micron
     for u in d["uavs"]:
-        pts = [p for p in u["route"][1:-1] if p != d["launch"]]  # landings between sorties are no turning points
-        for i, (x, y) in enumerate(pts, start=1):
-            rows.append({**extra, "uav": u["uav"], "point": i, "x": round(x, places), "y": round(y, places),
-                         "row": u["rows"][(i - 1) // 2]})
+        i, sortie = 0, 1
+        for p in u["route"][1:-1]:
+            if p == d["launch"]:  # a landing between sorties is no turning point; the next sortie begins
+                sortie += 1
+                continue
+            i += 1
+            rows.append({**extra, "uav": u["uav"], "point": i, "x": round(p[0], places), "y": round(p[1], places),
+                         "row": u["rows"][(i - 1) // 2], "sortie": sortie})
     import pandas as pd  # here, not at the top: solve and export need no pandas
 
-    return pd.DataFrame(rows, columns=[*extra, "uav", "point", "x", "y", "row"])
+    return pd.DataFrame(rows, columns=[*extra, "uav", "point", "x", "y", "row", "sortie"])
 
 
 def summary(run: Run) -> str:

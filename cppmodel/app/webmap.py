@@ -19,6 +19,7 @@ import os
 from pathlib import Path
 
 from cppmodel.app.colours import uav_colour
+from cppmodel.plans.checker import sorties_of
 from cppmodel.pipeline import Run
 
 WIDTH, HEIGHT = 960, 640  # the SVG's size on screen (px); it scales with the window
@@ -83,11 +84,12 @@ def _route_svg(run: Run, f: _Frame) -> list[str]:
         pts = list(u.route)
         out.append(f'<g class="uav{u.uav}"><title>UAV {u.uav}: {u.time_min:.2f} min (delay '
                    f"{u.launch_delay_min:g}, flight {u.flight_min:.2f})</title>")
-        out.append(f'<polyline points="{f.path(pts[1:-1])}" stroke="{c}" stroke-width="2.2" fill="none"/>')
-        for leg in ((pts[0], pts[1]), (pts[-2], pts[-1])):
-            out.append(f'<polyline points="{f.path(leg)}" stroke="{c}" stroke-width="1.4" '
-                       'stroke-dasharray="5 4" fill="none"/>')
-        for k, p in enumerate(pts[1:-1], start=1):
+        for s in sorties_of(pts, run.inst.launch, 1e-6):  # each sortie: solid over the rows, dashed to and from
+            out.append(f'<polyline points="{f.path(s[1:-1])}" stroke="{c}" stroke-width="2.2" fill="none"/>')
+            for leg in ((s[0], s[1]), (s[-2], s[-1])):
+                out.append(f'<polyline points="{f.path(leg)}" stroke="{c}" stroke-width="1.4" '
+                           'stroke-dasharray="5 4" fill="none"/>')
+        for k, p in enumerate((q for q in pts[1:-1] if q != run.inst.launch), start=1):
             x, y = f.xy(p).split(",")
             out.append(f'<circle cx="{x}" cy="{y}" r="3" fill="{c}"><title>UAV {u.uav}, turning point {k}: '
                        f"{_where(run.inst, p)}</title></circle>")
@@ -184,7 +186,7 @@ def map_html(run: Run) -> str:
         f"{len(run.sweep.rows)} rows, {inst.fleet.uavs} UAVs, {inst.fleet.operators} operator(s)</p>",
         f"<div>{toggles}", *svg, "</div>", *_tables(run),
         f'<p class="note">Drawn north up in the planning frame ({html.escape(frame)}); shaded bands are the '
-        "rows' footprints; dashed legs are the flights to the first row and back. Hover a point for its "
+        "rows' footprints; dashed legs are each sortie's flights out to its first row and back. Hover a point for its "
         "coordinates. No tiles or scripts: this page works offline.</p>",
         "</body></html>", ""])
 

@@ -15,7 +15,8 @@ directions and its minimum-width direction; the one with the shortest flight win
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+import time
+from dataclasses import dataclass, replace
 
 import numpy as np
 import shapely
@@ -111,9 +112,15 @@ def _gap(a: Cell, b: Cell) -> float:
     return math.dist(pa[i], pb[j])
 
 
+def past(deadline: float | None) -> bool:
+    """Whether ``deadline`` (a ``time.perf_counter()`` reading; None: none) has passed."""
+    return deadline is not None and time.perf_counter() >= deadline
+
+
 def merge_cells(cells: list[Polygon], adj: set[tuple[int, int]], footprint_m: float,
-                overlap: float) -> list[Cell]:
-    """Merge adjacent cells, the largest saving first, while the union flies no longer."""
+                overlap: float, deadline: float | None = None) -> list[Cell] | None:
+    """Merge adjacent cells, the largest saving first, while the union flies no longer (None if
+    ``deadline`` passes first)."""
     groups = {i: frozenset([i]) for i in range(len(cells))}
     memo: dict[frozenset, Cell | None] = {}
 
@@ -127,6 +134,8 @@ def merge_cells(cells: list[Polygon], adj: set[tuple[int, int]], footprint_m: fl
     while True:
         best = None
         for a, b in sorted(adj):
+            if past(deadline):
+                return None
             ca, cb, m = cell(groups[a]), cell(groups[b]), cell(groups[a] | groups[b])
             if m is None or ca is None or cb is None:
                 continue
@@ -155,15 +164,23 @@ def decomposition_angles(poly: Polygon) -> list[float]:
     return [first, *rest][:MAX_ANGLES]
 
 
-def cells_sweep(poly: Polygon, footprint_m: float, overlap: float, extend: bool) -> Sweep:
-    """``cells``: the decomposition with the shortest flight, cells and rows in a short order."""
-    best, best_key = None, None
+def cells_sweep(poly: Polygon, footprint_m: float, overlap: float, extend: bool,
+                deadline: float | None = None) -> Sweep:
+    """``cells``: the decomposition with the shortest flight, cells and rows in a short order; the
+    decompositions tried up to ``deadline`` (then ``cut_short``, the best of those finished)."""
+    best, best_key, cut = None, None, False
     if len(reflex_vertices(poly)) <= MAX_REFLEX:
         for phi in decomposition_angles(poly):
+            if past(deadline):
+                cut = True
+                break
             cells, adj = decompose(poly, phi)
             if len(cells) < 2:
                 continue
-            parts = merge_cells(cells, adj, footprint_m, overlap)
+            parts = merge_cells(cells, adj, footprint_m, overlap, deadline)
+            if parts is None:
+                cut = True
+                break
             if len(parts) < 2:
                 continue
             sweep = assemble(parts, footprint_m, extend)
@@ -172,8 +189,8 @@ def cells_sweep(poly: Polygon, footprint_m: float, overlap: float, extend: bool)
                 best, best_key = sweep, key
     single = single_sweep(poly, best_length(poly, footprint_m, overlap), footprint_m, extend, "cells")
     if best is None or flight_m(single.rows) <= flight_m(best.rows) + 1e-6:
-        return single  # one cell: no decomposition pays
-    return best
+        best = single  # one cell: no decomposition pays
+    return replace(best, cut_short=cut) if cut else best
 
 
 def assemble(parts: list[Cell], footprint_m: float, extend: bool) -> Sweep:

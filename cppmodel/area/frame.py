@@ -97,6 +97,7 @@ class Sweep:
     resolves to one of the others). A ``cells`` sweep lists its cells; the top-level
     angle is then that of its largest cell, ``n_rows`` and ``h_min_m`` sum the cells'
     sweep lines and widths and ``spacing_m = h_min_m / n_rows`` is their mean spacing.
+    ``cut_short``: a deadline stopped the search among the sweeps (the best found is kept).
     """
 
     sweep_angle_deg: float
@@ -108,6 +109,7 @@ class Sweep:
     mode: str = "calipers"
     requested: str = "calipers"
     cells: tuple[SweepCell, ...] = ()
+    cut_short: bool = False
 
     def to_dict(self) -> dict:
         d = {
@@ -123,4 +125,4 @@ class Sweep:
     def choice(self) -> dict:
         """Which sweep ran: ``sweep`` (the mode used), ``sweep_requested`` and the ``cells``."""
         return {"sweep": self.mode, "sweep_requested": self.requested,
-                "cells": [c.to_dict() for c in self.cells]}
+                "cells": [c.to_dict() for c in self.cells], **({"cut_short": True} if self.cut_short else {})}

@@ -67,12 +67,13 @@ def validate_area(inst: Instance) -> None:
             )
 
 
-def generate_rows(inst: Instance) -> Sweep:
+def generate_rows(inst: Instance, deadline: float | None = None) -> Sweep:
     """Rows and turning points of an instance: its ``[[rows]]``, or derived from the area.
 
     ``options.sweep`` chooses the direction (see :mod:`cppmodel.area.sweeps`):
     ``calipers`` and ``degrees`` are eq 2's minimum-width rule, rows numbered line by
-    line; the cost-based modes number them cell by cell.
+    line; the cost-based modes number them cell by cell. ``deadline`` (a
+    ``time.perf_counter()`` reading) stops their search among cell decompositions.
     """
     if inst.rows is not None:
         return _given_rows(inst)
@@ -80,7 +81,7 @@ def generate_rows(inst: Instance) -> Sweep:
 
     assert inst.sensor is not None
     sweep = plan_sweep(area_polygon(inst), inst.sensor.footprint_m, inst.sensor.overlap, inst.sweep,
-                       inst.extend_rows)
+                       inst.extend_rows, deadline)
     if not sweep.rows:
         raise InputError(f"{inst.path}: the area yields no rows (is it thinner than a row?).")
     return sweep

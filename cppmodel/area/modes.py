@@ -39,50 +39,67 @@ Every mode but ``calipers``/``degrees`` numbers the rows chain by chain and cell
 from __future__ import annotations
 
 from dataclasses import replace
-from functools import lru_cache
 
 import shapely
 from shapely.geometry import Polygon
 
-from cppmodel.area.cells import cells_sweep
+from cppmodel.area.cells import cells_sweep, past
 from cppmodel.area.frame import Sweep
 from cppmodel.area.model import SWEEP_METHODS
 from cppmodel.area.sweeps import (AUTO_MARGIN, best_length, best_rows, flight_m, is_convex, min_width_sweep,
                                   single_sweep)
 
 
-def plan_sweep(poly: Polygon, footprint_m: float, overlap: float, mode: str, extend: bool) -> Sweep:
+def plan_sweep(poly: Polygon, footprint_m: float, overlap: float, mode: str, extend: bool,
+               deadline: float | None = None) -> Sweep:
     """The rows of ``poly`` by ``mode`` (one of :data:`cppmodel.area.model.SWEEP_METHODS`).
 
     Results are cached by the polygon and the arguments (every command asks more than once).
+    ``deadline`` (a ``time.perf_counter()`` reading) stops the search of ``auto`` and
+    ``cells`` among cell decompositions at the first check past it, with the best sweep
+    found (``cut_short``; such a sweep is not cached, a whole one is).
     """
     if mode not in SWEEP_METHODS:
         raise ValueError(f"sweep mode must be one of {', '.join(SWEEP_METHODS)}, got {mode!r}")
-    return _cached(shapely.to_wkb(poly), float(footprint_m), float(overlap), mode, bool(extend))
+    key = (shapely.to_wkb(poly), float(footprint_m), float(overlap), mode, bool(extend))
+    if key in _CACHE:
+        return _CACHE[key]
+    sweep = _sweep(*key, deadline)
+    if not sweep.cut_short:
+        if len(_CACHE) >= _CACHE_SIZE:
+            _CACHE.pop(next(iter(_CACHE)))  # the oldest
+        _CACHE[key] = sweep
+    return sweep
 
 
-@lru_cache(maxsize=128)
-def _cached(wkb: bytes, footprint_m: float, overlap: float, mode: str, extend: bool) -> Sweep:
+_CACHE: dict[tuple, Sweep] = {}  # whole sweeps by polygon and arguments
+_CACHE_SIZE = 128
+
+
+def _sweep(wkb: bytes, footprint_m: float, overlap: float, mode: str, extend: bool, deadline: float | None) -> Sweep:
     poly = shapely.from_wkb(wkb)
     if mode in ("calipers", "degrees"):
         return min_width_sweep(poly, footprint_m, overlap, mode, extend)
     if mode == "auto":
-        return auto_sweep(poly, footprint_m, overlap, extend)
+        return auto_sweep(poly, footprint_m, overlap, extend, deadline)
     if mode == "cells":
-        return cells_sweep(poly, footprint_m, overlap, extend)
+        return cells_sweep(poly, footprint_m, overlap, extend, deadline)
     lines = best_rows(poly, footprint_m, overlap) if mode == "rows" else best_length(poly, footprint_m, overlap)
     return single_sweep(poly, lines, footprint_m, extend, mode)
 
 
-def auto_sweep(poly: Polygon, footprint_m: float, overlap: float, extend: bool) -> Sweep:
-    """``auto``: eq 2's rule on convex areas, else the shortest flight that gives up no rows."""
+def auto_sweep(poly: Polygon, footprint_m: float, overlap: float, extend: bool, deadline: float | None = None
+               ) -> Sweep:
+    """``auto``: eq 2's rule on convex areas, else the shortest flight that gives up no rows (the
+    decompositions tried, and ``length``, up to ``deadline``)."""
     paper = min_width_sweep(poly, footprint_m, overlap, "calipers", extend)
     if is_convex(poly):
         return replace(paper, requested="auto")
     fewest = single_sweep(poly, best_rows(poly, footprint_m, overlap), footprint_m, extend, "rows")
     cap_rows, cap_len = len(fewest.rows), _row_length(fewest) * (1.0 + AUTO_MARGIN)
-    cands = [fewest, cells_sweep(poly, footprint_m, overlap, extend)]
-    lines = best_length(poly, footprint_m, overlap, cap_rows, cap_len)
+    cells = cells_sweep(poly, footprint_m, overlap, extend, deadline)
+    cands, cut = [fewest, cells], cells.cut_short or past(deadline)
+    lines = None if cut else best_length(poly, footprint_m, overlap, cap_rows, cap_len)
     if lines is not None:
         cands.append(single_sweep(poly, lines, footprint_m, extend, "length"))
     ok = [c for c in cands if len(c.rows) <= cap_rows and _row_length(c) <= cap_len]
@@ -90,7 +107,7 @@ def auto_sweep(poly: Polygon, footprint_m: float, overlap: float, extend: bool) 
     if (len(paper.rows) <= cap_rows and _row_length(paper) <= cap_len
             and flight_m(paper.rows) <= flight_m(best.rows) * (1.0 + AUTO_MARGIN)):
         best = paper
-    return replace(best, requested="auto")
+    return replace(best, requested="auto", cut_short=cut)
 
 
 def _row_length(s: Sweep) -> float:

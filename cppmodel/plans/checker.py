@@ -81,8 +81,10 @@ def route_rows(graph: Graph, inner, tol_m: float = TOL_M,
     return rows, bad
 
 
-def plan_problems(plan: Plan, graph: Graph, tol_m: float = TOL_M, tol_min: float = TOL_MIN) -> list[str]:
-    """Every way ``plan`` breaks the rules of eqs 3-9 (empty when it is valid)."""
+def plan_problems(plan: Plan, graph: Graph, tol_m: float = TOL_M, tol_min: float = TOL_MIN,
+                  where=None) -> list[str]:
+    """Every way ``plan`` breaks the rules of eqs 3-9 (empty when it is valid); ``where(point)`` words
+    a point for the messages (default: its planning-frame metres to the centimetre)."""
     if not plan.has_routes:
         return []
     problems: list[str] = []
@@ -93,7 +95,7 @@ def plan_problems(plan: Plan, graph: Graph, tol_m: float = TOL_M, tol_min: float
     for k, u in enumerate(plan.uavs, start=1):
         if u.uav != k:
             problems.append(f"UAV number {u.uav} is listed in place {k}")
-        problems += _uav_problems(k, u, graph, node, flown, tol_m, tol_min)
+        problems += _uav_problems(k, u, graph, node, flown, tol_m, tol_min, where or _metres)
     for r in range(graph.n_rows):
         c = flown.get(r, 0)
         if c != 1:
@@ -119,7 +121,12 @@ def sorties_of(pts: list, launch, tol_m: float) -> list[list]:
     return out
 
 
-def _uav_problems(k: int, u, graph: Graph, node: NodeIndex, flown: dict, tol_m: float, tol_min: float) -> list[str]:
+def _metres(p) -> str:
+    return f"[{p[0]:.2f}, {p[1]:.2f}]"
+
+
+def _uav_problems(k: int, u, graph: Graph, node: NodeIndex, flown: dict, tol_m: float, tol_min: float,
+                  where=_metres) -> list[str]:
     """UAV k's problems: sorties from and back to the launch point, whole rows, times from coordinates."""
     if not u.route:
         if u.rows or abs(u.time_min) > tol_min or abs(u.launch_delay_min) > tol_min:
@@ -136,7 +143,8 @@ def _uav_problems(k: int, u, graph: Graph, node: NodeIndex, flown: dict, tol_m: 
             why = "an odd number of turning points" if inner else "no turning points"
             return [f"UAV {k}'s route has a sortie with {why}: it does not consist of whole rows"]
         rows_here, bad = route_rows(graph, inner, tol_m, node)
-        problems += [f"UAV {k} flies {list(a)} -> {list(b)}, which is no row (tolerance {tol_m:g} m)" for a, b in bad]
+        problems += [f"UAV {k} flies {where(a)} -> {where(b)}, which is no row (tolerance {tol_m:g} m)"
+                     for a, b in bad]
         seq += rows_here
     for r, _ in seq:
         flown[r] = flown.get(r, 0) + 1

@@ -92,3 +92,33 @@ def test_chromium_renders_a_map_not_a_blank_page(windy_run, tmp_path):
     for rgb in colours:  # each UAV's route and the area's fill appear in the picture
         near = (np.abs(img - np.asarray(rgb)).sum(axis=2) < 40).sum()
         assert near > 100, rgb
+
+
+def test_each_sortie_is_drawn_with_its_own_legs_to_and_from_the_launch():
+    """With battery swaps the legs home and out again between sorties are drawn dashed like the first and
+    last legs (they were solid, as if searched), in the HTML map and the figure alike."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from cppmodel.app.plotting import plot_plan
+
+    data = read_toml(CAY)
+    data["fleet"] |= {"max_flight_time_min": 4.5, "battery_swap_min": 2.0}
+    r = run(parse_instance(data, str(CAY)), "fast")
+    sorties = {u.uav: max(1, len(u.sorties)) for u in r.plan.uavs if u.route}
+    assert max(sorties.values()) >= 2  # the battery makes some UAV land between sorties
+    page = map_html(r)
+    for k, n in sorties.items():
+        group = page.split(f'<g class="uav{k}">')[1].split("</g>")[0]
+        assert group.count('stroke-dasharray="5 4"') == 2 * n and group.count("<polyline") == 3 * n
+    fig, ax = plt.subplots()
+    plot_plan(r, ax)
+    dotted = [ln for ln in ax.lines if ln.get_linestyle() == ":"]
+    assert len(dotted) == 2 * sum(sorties.values())
+    launch = tuple(r.inst.launch)
+    for ln in ax.lines:
+        if ln.get_linestyle() == "-" and ln.get_color() != "#bbbbbb":
+            assert launch not in list(zip(ln.get_xdata(), ln.get_ydata()))  # no search line through the launch
+    plt.close(fig)

@@ -344,3 +344,37 @@ def test_choosing_a_concave_areas_rows_is_announced(monkeypatch):
     assert len(said) == 1 and "cell decompositions are tried" in said[0] and said[0].endswith("starts after it)")
     pipeline.choose_rows(make_instance(), said.append)
     assert len(said) == 1
+
+
+def test_a_deadline_cuts_the_search_among_decompositions_short():
+    """A deadline already past: auto and cells stop before any decomposition and keep a sweep they
+    computed whole (auto: fewest rows; cells: the single best-length sweep), marked cut_short and not
+    cached; without a deadline the whole search runs and gives what it gives on a copy never cut; and
+    once a whole sweep is cached, a deadline gets it at once."""
+    import time
+
+    poly = Polygon([(x * 1.013, y * 0.987) for x, y in CONCAVE["bay"]])  # no other test sweeps it
+    for mode, fallback in (("auto", "rows"), ("cells", "cells")):
+        cut = plan_sweep(poly, L, C, mode, False, deadline=time.perf_counter())
+        assert cut.cut_short and cut.choice()["cut_short"] is True and not cut.cells
+        assert cut.mode == fallback and covered_fraction(poly, cut.rows, L) > 0.9
+        whole = plan_sweep(poly, L, C, mode, False)
+        assert not whole.cut_short and "cut_short" not in whole.choice()
+        assert whole == plan_sweep(Polygon(poly.exterior.coords[::-1]), L, C, mode, False)  # never cut
+        assert plan_sweep(poly, L, C, mode, False, deadline=time.perf_counter()) == whole  # cached
+    assert plan_sweep(poly, L, C, "cells", False).cells  # the bay decomposes when given the time
+
+
+def test_time_limit_covers_the_row_choice():
+    """solve --time-limit on a concave area: the row choice gets at most half of the limit (then the best
+    sweep so far) and the plan says so; a sweep left whole says nothing."""
+    from cppmodel import pipeline
+
+    inst = instance([(x * 0.991, y * 1.017) for x, y in CONCAVE["bay"]], sweep="auto")  # never swept before
+    run = pipeline.run(inst, "serpentine", time_limit_s=1e-6)
+    assert run.sweep.cut_short and "stopped the search for the sweep" in run.plan.message
+    assert run.plan.has_routes
+    run = pipeline.run(inst, "serpentine", time_limit_s=1e-6)  # the row choice, cut, was not kept
+    assert run.sweep.cut_short
+    whole = pipeline.run(inst, "serpentine")
+    assert not whole.sweep.cut_short and "sweep" not in whole.plan.message

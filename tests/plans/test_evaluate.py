@@ -75,9 +75,23 @@ def test_evaluate_finds_a_leg_that_is_no_row():
     route[1] = [route[1][0] + 50.0, route[1][1]]
     rep = evaluate(load_instance(PRINTED / "hongxiu_printed.toml"), {"uavs": [{"route": route}] + data["uavs"][1:]})
     assert not rep["valid"] and any("which is no row" in p for p in rep["problems"])
+    moved = f"[{route[1][0]:.2f}, {route[1][1]:.2f}]"  # in the instance's coordinates, to the centimetre
+    assert any(moved in p for p in rep["problems"]), rep["problems"]
     odd = {"uavs": [{"route": route[:-1]}] + data["uavs"][1:]}
     rep = evaluate(load_instance(PRINTED / "hongxiu_printed.toml"), odd)
     assert any("odd number" in p for p in rep["problems"])
+
+
+def test_evaluate_words_a_lon_lat_plan_s_points_in_lon_lat():
+    """On a lon/lat instance a leg that is no row is named in lon/lat (it was in the planning frame's
+    metres, which the operator never sees)."""
+    cay = INSTANCES / "geo" / "sand_cay_lonlat.toml"
+    d, proc = cli_json("solve", cay, "--method", "exact")
+    assert proc.returncode == 0, proc.stderr
+    route = [list(p) for p in d["uavs"][0]["route"]]
+    route[1] = [route[1][0] + 0.001, route[1][1]]  # about 110 m east
+    rep = evaluate(load_instance(cay), {"uavs": [{"route": route}] + d["uavs"][1:]})
+    assert any(f"[{route[1][0]:.7f}, {route[1][1]:.7f}]" in p for p in rep["problems"]), rep["problems"]
 
 
 def test_evaluate_flags_an_endurance_breach():
