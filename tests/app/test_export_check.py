@@ -138,3 +138,41 @@ def test_an_edited_instance_is_seen_from_any_folder(tmp_path):
     inst.write_text(inst.read_text(encoding="utf-8") + "\n# edited\n", encoding="utf-8")
     proc = cli("export", plan, "--format", "kml", "--out", tmp_path / "m", cwd=CAY.parent)
     assert proc.returncode == 1 and "changed after the plan was made" in proc.stderr
+
+
+def test_missions_in_a_wind_fly_the_planned_times(tmp_path):
+    """With a wind every leg is preceded by MAV_CMD_DO_CHANGE_SPEED (ground speed) at the speed the plan's
+    airspeed makes good on that course: flying each leg's geodesic length at it gives each sortie's
+    planned minutes (pyproj's geodesic, not cppmodel's frame); without a wind no such item is written."""
+    from pyproj import Geod
+
+    geod = Geod(ellps="WGS84")
+    text = CAY.read_text(encoding="utf-8")
+    windy = tmp_path / "windy.toml"
+    windy.write_text(text + '\n[wind]\nspeed_m_per_s = 5.0\nfrom_deg = 300.0\n'
+                     if "[wind]" not in text else text, encoding="utf-8")
+    for inst, wind in ((windy, True), (CAY, False)):
+        out = tmp_path / ("w" if wind else "calm")
+        d, proc = cli_json("solve", inst, "--out", out, "--export", "wpl")
+        assert proc.returncode == 0, proc.stderr
+        for u in d["uavs"]:
+            minutes = u["sorties"] or [u["flight_min"]]
+            files = sorted(out.glob(f"*_uav{u['uav']}*.waypoints"))
+            assert len(files) == len(minutes)
+            for path, planned in zip(files, minutes):
+                rows = [line.split("\t") for line in path.read_text().splitlines()[1:]]
+                home = (float(rows[0][9]), float(rows[0][8]))
+                speeds = [r for r in rows if r[3] == "178"]
+                assert bool(speeds) == wind
+                if not wind:
+                    continue
+                assert all(r[4] == "1" for r in speeds)  # speed type: ground speed
+                pos, g, seconds = home, None, 0.0
+                for r in rows[2:]:
+                    if r[3] == "178":
+                        g = float(r[5])
+                        continue
+                    nxt = home if r[3] == "20" else (float(r[9]), float(r[8]))
+                    seconds += geod.inv(*pos, *nxt)[2] / g
+                    pos = nxt
+                assert seconds / 60 == pytest.approx(planned, rel=2e-4)

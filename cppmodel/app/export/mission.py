@@ -49,7 +49,8 @@ class Mission:
             if len(route) == 1:
                 raise InputError(f"plan {self.name}: uavs[{i}].route must start and end at the launch point.")
             if route:
-                self.uavs.append(dict(u, uav=u.get("uav", i + 1), index=i, lonlat=route))
+                self.uavs.append(dict(u, uav=u.get("uav", i + 1), index=i, lonlat=route,
+                                      ground=self._ground_speeds(u, i)))
         if not self.uavs:
             raise InputError(f"plan {self.name} has no UAV routes to export (status {plan.get('status')}); "
                              "export a plan whose status is optimal or feasible.")
@@ -58,6 +59,29 @@ class Mission:
     def altitude(self) -> float:
         """The altitude the missions fly at (:func:`flight_altitude`); GeoJSON, which has none, never asks."""
         return flight_altitude(*self._altitudes, self.name)
+
+    def _ground_speeds(self, u: dict, i: int) -> list[float] | None:
+        """Each leg's ground speed in m/s under the plan's wind (None without a wind): the speed at
+        which the plan's airspeed flies that leg's course (``|g u - w| = v``), so that a vehicle
+        holding a ground speed (a multirotor) flies the planned times."""
+        wind = self.plan.get("wind_m_per_s") or (0.0, 0.0)
+        try:
+            wx, wy = (float(c) for c in wind)
+        except (TypeError, ValueError):
+            raise InputError(f"plan {self.name}: wind_m_per_s must be a pair of numbers, not {wind!r}.") from None
+        if wx == 0.0 and wy == 0.0:
+            return None
+        from cppmodel.plans.planfile import _to_local
+
+        v = _positive(u.get("speed_m_per_s", self.plan.get("speed_m_per_s")), f"plan {self.name} has no speed; "
+                      f"{SOLVE_HINT}.", "is not a speed; speed_m_per_s must be a positive number of metres per second.")
+        pts = _to_local(self.plan)([self.point(p, f"uavs[{i}].route") for p in u["route"]])
+        out = []
+        for (x0, y0), (x1, y1) in zip(pts, pts[1:]):
+            d = math.hypot(x1 - x0, y1 - y0)
+            along = 0.0 if d == 0 else (wx * (x1 - x0) + wy * (y1 - y0)) / d
+            out.append(along + math.sqrt(max(v * v - (wx * wx + wy * wy) + along * along, 0.0)))
+        return out
 
     def point(self, value: Any, where: str) -> Point:
         """Validate one ``[x, y]`` pair of finite numbers (not yet converted)."""

@@ -7,6 +7,7 @@ from cppmodel.app.export.mission import Mission, Point
 FIRMWARE_TYPES = {"px4": 12, "ardupilot": 3}  # MAV_AUTOPILOT values QGroundControl stores
 DECIMALS = 9  # degrees; 1e-9 degree is about 0.1 mm
 CMD_WAYPOINT, CMD_RTL, CMD_TAKEOFF = 16, 20, 22  # MAV_CMD_NAV_*
+CMD_CHANGE_SPEED, GROUND_SPEED = 178, 1  # MAV_CMD_DO_CHANGE_SPEED and its speed type (param 1)
 FRAME_GLOBAL, FRAME_MISSION, FRAME_RELATIVE_ALT = 0, 2, 3  # MAV_FRAME_*
 
 
@@ -18,18 +19,30 @@ def missions(m: Mission) -> list[tuple[str, dict]]:
     """
     out = []
     for u in m.uavs:
-        pts, parts, cur = u["lonlat"], [], [u["lonlat"][0]]
-        for p in pts[1:]:
+        pts, parts, cur, first = u["lonlat"], [], [u["lonlat"][0]], 0
+        for i, p in enumerate(pts[1:], start=1):
             cur.append(p)
             if max(abs(p[0] - m.launch[0]), abs(p[1] - m.launch[1])) < 1e-9 and len(cur) > 2:
-                parts.append(cur)
-                cur = [p]
+                parts.append((first, cur))
+                cur, first = [p], i
         if len(cur) > 1:
-            parts.append(cur)
-        for j, part in enumerate(parts, start=1):
+            parts.append((first, cur))
+        ground = u.get("ground")
+        for j, (first, part) in enumerate(parts, start=1):
             suffix = f"uav{u['uav']}" + (f"_sortie{j}" if len(parts) > 1 else "")
-            out.append((suffix, {**u, "lonlat": part}))
+            legs = None if ground is None else ground[first:first + len(part) - 1]
+            out.append((suffix, {**u, "lonlat": part, "ground": legs}))
     return out
+
+
+def _legs(uav: dict) -> list[tuple[float | None, Point | None]]:
+    """The mission's legs after the takeoff, in order: (ground speed to set or None, the waypoint it
+    flies to, None for the return to launch). With a wind each leg gets the ground speed at which
+    the plan's airspeed flies it (MAV_CMD_DO_CHANGE_SPEED, ground speed), so that an autopilot
+    that holds a ground speed flies the planned times."""
+    pts, ground = uav["lonlat"], uav.get("ground")
+    targets = [*pts[1:-1], None]
+    return [(None if ground is None else ground[i], p) for i, p in enumerate(targets)]
 
 
 def _qgc_item(seq: int, command: int, lonlat: Point, alt: float) -> dict:
@@ -46,7 +59,13 @@ def qgc(m: Mission, uav: dict, firmware: str) -> dict:
     own = uav.get("speed_m_per_s")  # heterogeneous fleets: each UAV's own speed
     speed = own if isinstance(own, (int, float)) and not isinstance(own, bool) and own > 0 else m.speed()
     items = [_qgc_item(1, CMD_TAKEOFF, m.launch, alt)]
-    items += [_qgc_item(i, CMD_WAYPOINT, p, alt) for i, p in enumerate(uav["lonlat"][1:-1], start=2)]
+    for g, p in _legs(uav):
+        if g is not None:
+            items.append({"autoContinue": True, "command": CMD_CHANGE_SPEED, "doJumpId": len(items) + 1,
+                          "frame": FRAME_MISSION, "params": [GROUND_SPEED, round(g, 3), -1, 0, 0, 0, 0],
+                          "type": "SimpleItem"})
+        if p is not None:
+            items.append(_qgc_item(len(items) + 1, CMD_WAYPOINT, p, alt))
     items.append({"autoContinue": True, "command": CMD_RTL, "doJumpId": len(items) + 1,
                   "frame": FRAME_MISSION, "params": [0, 0, 0, 0, 0, 0, 0], "type": "SimpleItem"})
     home = [round(m.launch[1], DECIMALS), round(m.launch[0], DECIMALS), 0]  # ground height unknown
@@ -60,12 +79,17 @@ def qgc(m: Mission, uav: dict, firmware: str) -> dict:
 def wpl(m: Mission, uav: dict) -> str:
     """One UAV's mission as ``QGC WPL 110`` text: home, takeoff, waypoints, RTL."""
     (lon0, lat0), alt = m.launch, m.altitude
-    rows = [(1, FRAME_GLOBAL, CMD_WAYPOINT, lat0, lon0, 0.0),  # home; ground height unknown
-            (0, FRAME_RELATIVE_ALT, CMD_TAKEOFF, lat0, lon0, alt)]
-    rows += [(0, FRAME_RELATIVE_ALT, CMD_WAYPOINT, lat, lon, alt) for lon, lat in uav["lonlat"][1:-1]]
-    rows.append((0, FRAME_RELATIVE_ALT, CMD_RTL, 0.0, 0.0, 0.0))
+    none = ("0", "0", "0", "0")
+    rows = [(1, FRAME_GLOBAL, CMD_WAYPOINT, none, lat0, lon0, 0.0),  # home; ground height unknown
+            (0, FRAME_RELATIVE_ALT, CMD_TAKEOFF, none, lat0, lon0, alt)]
+    for g, p in _legs(uav):
+        if g is not None:
+            rows.append((0, FRAME_MISSION, CMD_CHANGE_SPEED, (str(GROUND_SPEED), f"{g:.3f}", "-1", "0"), 0.0, 0.0, 0.0))
+        if p is not None:
+            rows.append((0, FRAME_RELATIVE_ALT, CMD_WAYPOINT, none, p[1], p[0], alt))
+    rows.append((0, FRAME_RELATIVE_ALT, CMD_RTL, none, 0.0, 0.0, 0.0))
     lines = ["QGC WPL 110"]
-    for index, (current, frame, command, lat, lon, z) in enumerate(rows):
-        lines.append("\t".join([str(index), str(current), str(frame), str(command), "0", "0", "0", "0",
+    for index, (current, frame, command, params, lat, lon, z) in enumerate(rows):
+        lines.append("\t".join([str(index), str(current), str(frame), str(command), *params,
                                 f"{lat:.{DECIMALS}f}", f"{lon:.{DECIMALS}f}", f"{z:.3f}", "1"]))
     return "\n".join(lines) + "\n"
