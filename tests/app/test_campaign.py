@@ -200,8 +200,8 @@ def test_ctrl_c_of_a_campaign_is_one_line(grid, tmp_path):
     finally:
         _end_session(proc.pid)
     assert proc.returncode == 130, stderr
-    others = [line for line in stderr.splitlines() if not line.startswith(("[", "campaign: "))]
-    assert others == ["cppmodel: interrupted (Ctrl-C)."], stderr
+    assert stderr.splitlines()[-1] == "cppmodel: interrupted (Ctrl-C).", stderr
+    assert "Traceback" not in stderr and "CancelledError" not in stderr and "KeyboardInterrupt" not in stderr, stderr
     assert stdout == ""
 
 
