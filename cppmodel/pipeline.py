@@ -68,7 +68,7 @@ def run(inst: Instance, method: str, cfg: Config | None = None, *, seed: int = 0
     """
     cfg = cfg or Config()
     m = registry.get(method)
-    sweep_s = 0.0
+    sweep_s, limit_s = 0.0, time_limit_s
     if sweep is None:
         check_size(inst, cfg.limits.max_rows)
         share = None if time_limit_s is None else time_limit_s * SWEEP_SHARE
@@ -101,7 +101,7 @@ def run(inst: Instance, method: str, cfg: Config | None = None, *, seed: int = 0
         one_battery, counted = plan, lower_bound(graph, problem.prio, cfg.limits.flyable_sets)  # once, for both cuts
         plan = in_sorties(plan, graph, problem.prio, counted)
         if m.name in SORTIE_FLEET_METHODS and plan.has_routes:
-            plan = _sortie_stages(plan, one_battery, problem, graph, cfg, budget, started, seed, counted)
+            plan = _sortie_stages(plan, one_battery, problem, graph, cfg, budget, started, seed, counted, limit_s)
     plan = _checked(plan, m, graph, problem.prio)
     if sweep_s:
         plan = plan.with_(stats={**plan.stats, "sweep_seconds": round(sweep_s, 3)})
@@ -114,7 +114,7 @@ def run(inst: Instance, method: str, cfg: Config | None = None, *, seed: int = 0
 
 
 def _sortie_stages(plan: Plan, one_battery: Plan, problem: Problem, graph: Graph, cfg: Config, budget: Budget,
-                   started: float, seed: int, counted) -> Plan:
+                   started: float, seed: int, counted, limit_s: float | None = None) -> Plan:
     """``fast``'s and ``auto``'s plan in sorties improved by the fleet of sorties and the set partition,
     within what is left of the run's one time limit (``started``: when the method began); a stage
     the limit leaves no time for is skipped, and the plan says so."""
@@ -125,7 +125,8 @@ def _sortie_stages(plan: Plan, one_battery: Plan, problem: Problem, graph: Graph
         skipped, rest = "to choose among the row sets one battery flies", budget.left(started)
     if rest is not None:
         return set_partition(plan, graph, problem.prio, wall_s=rest.wall_s, max_sets=cfg.limits.flyable_sets)
-    return plan.with_(message=f"{plan.message}; the time limit of {budget.wall_s:g} s left no time {skipped}")
+    limit = budget.wall_s if limit_s is None else limit_s  # as the user gave it (the rows' choice had a share)
+    return plan.with_(message=f"{plan.message}; the time limit of {limit:g} s left no time {skipped}")
 
 
 def choose_rows(inst: Instance, progress=None, aside: str = "", wall_s: float | None = None
