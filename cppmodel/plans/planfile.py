@@ -93,7 +93,7 @@ def verify_plan(d: dict) -> list[str]:
 
 def _rebuild(d: dict):
     """The graph and the plan of a plan dict, in its planning frame."""
-    local = _to_local(d)
+    local = plan_to_local(d)
     rows = [(local([s["start"]])[0], local([s["end"]])[0]) for s in d["row_segments"]]
     uavs = d["uavs"]
     speeds = [_number(u["speed_m_per_s"], "speed_m_per_s", lo=0.0) for u in uavs]
@@ -129,7 +129,7 @@ def _number(v, key: str, lo: float | None = None) -> float:
     return float(v)
 
 
-def _to_local(d: dict):
+def plan_to_local(d: dict):
     """Points in the plan's own coordinates -> its planning frame (metres)."""
     crs = d.get("crs")
     if crs is None:

@@ -71,11 +71,14 @@ class Mission:
             raise InputError(f"plan {self.name}: wind_m_per_s must be a pair of numbers, not {wind!r}.") from None
         if wx == 0.0 and wy == 0.0:
             return None
-        from cppmodel.plans.planfile import _to_local
+        from cppmodel.plans.planfile import plan_to_local
 
         v = _positive(u.get("speed_m_per_s", self.plan.get("speed_m_per_s")), f"plan {self.name} has no speed; "
                       f"{SOLVE_HINT}.", "is not a speed; speed_m_per_s must be a positive number of metres per second.")
-        pts = _to_local(self.plan)([self.point(p, f"uavs[{i}].route") for p in u["route"]])
+        try:
+            pts = plan_to_local(self.plan)([self.point(p, f"uavs[{i}].route") for p in u["route"]])
+        except ValueError as exc:  # a local_crs that is no frame
+            raise InputError(f"plan {self.name}: {exc}; {SOLVE_HINT}.") from None
         out = []
         for (x0, y0), (x1, y1) in zip(pts, pts[1:]):
             d = math.hypot(x1 - x0, y1 - y0)
