@@ -30,7 +30,6 @@ from pyproj.exceptions import CRSError, ProjError
 from cppmodel.errors import InputError
 
 WGS84 = "EPSG:4326"
-EDGE_SAG_M = 0.01  # how far an area edge's image may bow from its chord before points are added
 
 Point = tuple[float, float]
 
@@ -243,34 +242,6 @@ class Projector:
     def to_local(self, points: Iterable[Sequence[float]]) -> list[Point]:
         """Convert points from the instance CRS to the metric local CRS."""
         return _transform(self._to_local, points, f"from {self.crs} to {self.local_crs}")
-
-    def ring_to_local(self, ring: Sequence[Sequence[float]]) -> list[Point]:
-        """A polygon ring in the local frame, each edge still the straight line it is in the
-        instance's CRS (GeoJSON's rule, RFC 7946 3.1.1, for lon/lat): where an edge's image bows
-        more than :data:`EDGE_SAG_M` from the chord between its projected corners (a parallel
-        of latitude, tens of km long, bows up to 106 m over 55 km at 60 N), points of the edge
-        are added until no piece bows more; other edges keep their two corners."""
-        pts = [tuple(map(float, p)) for p in ring]
-        if len(pts) > 1 and pts[0] == pts[-1]:
-            pts = pts[:-1]
-        local = self.to_local(pts)
-        out: list[Point] = []
-        for i, (p, q) in enumerate(zip(pts, pts[1:] + pts[:1])):
-            out.append(local[i])
-            out += self._bowed(p, q, local[i], local[(i + 1) % len(pts)], 0)
-        return out
-
-    def _bowed(self, p: Point, q: Point, lp: Point, lq: Point, depth: int) -> list[Point]:
-        """The points strictly between ``p`` and ``q`` (source CRS) the edge's image needs, local."""
-        m = ((p[0] + q[0]) / 2, (p[1] + q[1]) / 2)
-        lm = self.to_local([m])[0]
-        dx, dy = lq[0] - lp[0], lq[1] - lp[1]
-        chord = math.hypot(dx, dy)
-        sag = math.hypot(lm[0] - lp[0], lm[1] - lp[1]) if chord == 0 else \
-            abs(dx * (lm[1] - lp[1]) - dy * (lm[0] - lp[0])) / chord
-        if sag <= EDGE_SAG_M or depth >= 12:
-            return []
-        return [*self._bowed(p, m, lp, lm, depth + 1), lm, *self._bowed(m, q, lm, lq, depth + 1)]
 
     def from_local(self, points: Iterable[Sequence[float]]) -> list[Point]:
         """Convert points from the metric local CRS back to the instance CRS."""

@@ -255,7 +255,7 @@ def _project(inst: Instance, local_crs: str | None) -> Instance:
 
     return replace(
         inst, projector=projector, launch=loc(inst.launch),
-        polygon=None if inst.polygon is None else tuple(projector.ring_to_local(inst.polygon)),
-        holes=tuple(tuple(projector.ring_to_local(h)) for h in inst.holes),
+        polygon=None if inst.polygon is None else tuple(loc(p) for p in inst.polygon),
+        holes=tuple(tuple(loc(p) for p in h) for h in inst.holes),
         rows=None if inst.rows is None else tuple(Row(loc(r.start), loc(r.end), r.label) for r in inst.rows),
         targets=tuple(Target(x.name, loc(x.position), x.priority) for x in inst.targets))

@@ -225,27 +225,3 @@ def test_local_frame_bad_origin_is_an_input_error(origin):
     """An origin that is not a (lon, lat) pair on the globe is refused."""
     with pytest.raises(InputError, match="origin"):
         local_frame_lonlat([(0.0, 0.0)], origin)
-
-
-@settings(max_examples=20, deadline=None, derandomize=True)
-@given(lat=st.floats(-70.0, 70.0), width_deg=st.floats(0.001, 1.0), height_deg=st.floats(0.001, 0.5))
-def test_ring_edges_stay_straight_in_the_instance_crs(lat, width_deg, height_deg):
-    """A lon/lat ring's edges are straight lines in lon/lat (GeoJSON's rule): the planning-frame ring
-    lies within 2 cm of each edge sampled every 1/400 of its length in lon/lat and projected (it was
-    the chord between the projected corners, up to 106 m off along a 55 km parallel at 60 N); an
-    edge that bows no more than 1 cm keeps its two corners only."""
-    from shapely.geometry import LineString, Point
-
-    lon = 20.0
-    ring = [(lon, lat), (lon + width_deg, lat), (lon + width_deg, lat + height_deg), (lon, lat + height_deg)]
-    proj = Projector.for_points("EPSG:4326", ring)
-    local = proj.ring_to_local(ring)
-    boundary = LineString([*local, local[0]])
-    for p, q in zip(ring, ring[1:] + ring[:1]):
-        samples = [(p[0] + (q[0] - p[0]) * t / 400, p[1] + (q[1] - p[1]) * t / 400) for t in range(401)]
-        assert max(boundary.distance(Point(x)) for x in proj.to_local(samples)) < 0.02
-    corners = proj.to_local(ring)
-    assert all(c in local for c in corners)
-    small = [(lon, 10.0), (lon + 0.005, 10.0), (lon + 0.005, 10.004), (lon, 10.004)]  # some 500 m
-    near = Projector.for_points("EPSG:4326", small)
-    assert near.ring_to_local(small) == near.to_local(small)
