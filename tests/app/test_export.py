@@ -428,6 +428,26 @@ def test_another_plan_under_the_same_name_replaces_every_format(tmp_path):
     assert len(lines) == len(first) and all("another plan" in line for line in lines)
 
 
+def test_without_a_record_other_formats_and_other_files_stay(tmp_path):
+    """No record (an export of an older cppmodel, or a record lost or corrupt): exporting leaves the other
+    formats' files alone, and a user's own file named like the stem (its area file) is never removed."""
+    first = export_plan(cay_plan(), "wpl", tmp_path)
+    (tmp_path / ".sand-cay_exact.missions.json").unlink()
+    mine = tmp_path / "sand-cay_exact.geojson"
+    mine.write_text("{}")  # e.g. the user's own area file under that name
+    export_plan(cay_plan(), "qgc", tmp_path)
+    assert all(p.exists() for p in first) and mine.read_text() == "{}"
+    for junk in ('{"plan": "x", "files": {"wpl": [["nested"]], "kml": "no list"}}', "not json", "[]"):
+        (tmp_path / ".sand-cay_exact.missions.json").write_text(junk)
+        export_plan(cay_plan(), "kml", tmp_path)  # no traceback: a record it cannot use is no record
+        assert all(p.exists() for p in first) and mine.exists()
+    other = copy.deepcopy(cay_plan()) | {"solve_seconds": 99.0}
+    lines = []
+    export_plan(other, "qgc", tmp_path, say=lines.append)  # the record names the first plan's KML only
+    assert not (tmp_path / "sand-cay_exact.kml").exists() and len(lines) == 1 and "sand-cay_exact.kml" in lines[0]
+    assert all(p.exists() for p in first) and mine.exists()  # written before the record was lost: kept
+
+
 def test_a_failed_write_changes_no_file(tmp_path):
     """A folder in the way of one mission file: one sentence, and none of the set is written."""
     (tmp_path / "sand-cay_exact_uav2.plan").mkdir()

@@ -83,13 +83,14 @@ def export_plan(plan: dict, fmt: str, out_dir, *, origin: tuple[float, float] | 
     m = Mission(plan, origin, altitude_m, plan_name)
     out = Path(out_dir)
     files = mission_files(m, fmt, out, firmware)
-    paths = cio.write_files([*along, *files])[len(along):]
-    for old in stale_missions(out, m.stem, _identity(plan), fmt, paths):  # after the new ones are whole
+    plan_id, before = _identity(plan), _recorded(out, m.stem)
+    record = _record_path(out, m.stem), cio.json_bytes(_record(before, plan_id, fmt, [p for p, _ in files]))
+    paths = cio.write_files([*along, *files, record])[len(along):-1]
+    for old in stale_missions(out, m.stem, plan_id, fmt, paths, before):  # after the new ones are whole
         old.unlink(missing_ok=True)
         if say is not None:
             say(f"removed {old}, a mission file of an earlier export under this name (of another plan, or of a UAV "
                 "or sortie this plan does not fly)")
-    _record(out, m.stem, _identity(plan), fmt, paths)
     return paths
 
 
@@ -118,30 +119,37 @@ def _record_path(out: Path, stem: str) -> Path:
 
 
 def _recorded(out: Path, stem: str) -> dict:
-    """The record of the last export under ``stem`` in ``out``: the plan and its files per format."""
+    """The record of the last export under ``stem`` in ``out``: ``{"plan": id, "files": {format: [names]}}``,
+    only the well-formed parts of it (a record that cannot be read is no record)."""
     try:
         rec = json.loads(_record_path(out, stem).read_text(encoding="utf-8"))
     except (OSError, ValueError):
         return {}
-    return rec if isinstance(rec, dict) and isinstance(rec.get("files"), dict) else {}
+    if not isinstance(rec, dict) or not isinstance(rec.get("plan"), str) or not isinstance(rec.get("files"), dict):
+        return {}
+    files = {f: [n for n in names if isinstance(n, str) and Path(n).name == n]
+             for f, names in rec["files"].items() if f in EXTENSIONS and isinstance(names, list)}
+    return {"plan": rec["plan"], "files": files}
 
 
-def _record(out: Path, stem: str, plan: str, fmt: str, written: list[Path]) -> None:
-    rec = _recorded(out, stem)
-    files = rec["files"] if rec.get("plan") == plan else {}
-    cio.write_json(_record_path(out, stem), {"plan": plan, "files": {**files, fmt: sorted(p.name for p in written)}})
+def _record(before: dict, plan: str, fmt: str, written: list[Path]) -> dict:
+    """The record after this export: this plan's other formats kept (another plan's dropped), this one's files."""
+    files = before["files"] if before.get("plan") == plan else {}
+    return {"plan": plan, "files": {**files, fmt: sorted(p.name for p in written)}}
 
 
-def stale_missions(out: Path, stem: str, plan: str, fmt: str, written: list[Path]) -> list[Path]:
-    """Files in ``out`` named as an export under ``stem`` names its files, in any format
-    (``STEM_uavK[_sortieJ].plan``/``.waypoints``, ``STEM.kml``, ``STEM.geojson``), that are
-    neither written now nor another format's export of this same plan (``.STEM.missions.json``
-    records the last exports): the folder then holds one plan's missions under a stem."""
+def stale_missions(out: Path, stem: str, plan: str, fmt: str, written: list[Path], before: dict) -> list[Path]:
+    """What an export under ``stem`` removes once its files are whole, so that the folder holds one plan's
+    missions: files of this format named as it names them (``STEM_uavK[_sortieJ].plan``/``.waypoints``,
+    ``STEM.kml``, ``STEM.geojson``) but not written now (a UAV or sortie this plan does not fly), and
+    the files of every format that the record (``before``) lists for another plan. Without a record
+    other formats are left alone, as are files no export wrote."""
     if not out.is_dir():
         return []
-    rec = _recorded(out, stem)
     keep = {p.name for p in written}
-    if rec.get("plan") == plan:
-        keep |= {n for f, names in rec["files"].items() if f != fmt and isinstance(names, list) for n in names}
-    pattern = re.compile(re.escape(stem) + r"(_uav\d+(_sortie\d+)?\.(plan|waypoints)|\.kml|\.geojson)")
-    return sorted(p for p in out.iterdir() if p.is_file() and p.name not in keep and pattern.fullmatch(p.name))
+    ext = re.escape(EXTENSIONS[fmt])
+    pattern = re.compile(re.escape(stem) + (rf"_uav\d+(_sortie\d+)?{ext}" if fmt in ("qgc", "wpl") else ext))
+    stale = {p for p in out.iterdir() if p.is_file() and p.name not in keep and pattern.fullmatch(p.name)}
+    if before and before.get("plan") != plan:
+        stale |= {out / n for names in before["files"].values() for n in names if n not in keep}
+    return sorted(p for p in stale if p.is_file())
