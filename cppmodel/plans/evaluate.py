@@ -22,7 +22,7 @@ import math
 from cppmodel.plans.checker import leg_minutes, plan_problems, route_rows, sorties_of
 from cppmodel.errors import InputError
 from cppmodel.area.geometry import generate_rows
-from cppmodel.area.model import Instance
+from cppmodel.area.model import Instance, Row
 from cppmodel.plans.plan import Plan, UavRoute
 from cppmodel.plans.targets import target_reports
 
@@ -47,13 +47,12 @@ def evaluate(inst: Instance, data: dict, *, operators: int | None = None, tolera
         raise InputError(f"{inst.path}: this is instance {inst.name!r}, and the plan is of instance {named!r}; "
                          "evaluate a plan on its own instance file.")
     inst = inst.with_fleet(operators=o)
-    sweep = generate_rows(inst)
-    rows = sweep.rows
+    to_local = inst.projector.to_local if inst.projector is not None else (lambda pts: pts)
+    rows, notes = _rows(inst, data, to_local)
     graph = inst.graph(rows)
     launch = inst.launch
-    to_local = inst.projector.to_local if inst.projector is not None else (lambda pts: pts)
     speeds = inst.fleet.speeds_m_per_s
-    routes, notes = [], []
+    routes = []
     for k, u in enumerate(data["uavs"], start=1):
         pts = [tuple(map(float, q)) for q in to_local([tuple(q) for q in u["route"]])]
         if not pts:
@@ -73,9 +72,10 @@ def evaluate(inst: Instance, data: dict, *, operators: int | None = None, tolera
         return f"[{x:.7f}, {y:.7f}]" if inst.crs is not None else f"[{x:.2f}, {y:.2f}]"
 
     problems = plan_problems(plan, graph, tol_m=tolerance_m, where=where)
-    notes += _stated(data, makespan, routes)
+    notes += _stated(data, makespan, routes, data.get("operators", o) == o)
     targets = () if problems or not inst.targets else target_reports(  # on the rows' own ends
-        inst, rows, graph, _snapped(plan, graph, tolerance_m), inst.target_rule, sweep.footprint_m)
+        inst, rows, graph, _snapped(plan, graph, tolerance_m), inst.target_rule,
+        inst.sensor.footprint_m if inst.sensor else None)
     return {"instance": inst.name, "operators": o, "makespan_min": makespan, "valid": not problems,
             "problems": problems, "notes": notes,
             "targets": [{"name": t.name, "priority": t.priority, "row": t.row, "uav": t.uav,
@@ -96,6 +96,23 @@ def _timed(k: int, pts: list, graph, v: float, tol_m: float) -> UavRoute:
                     sum(flights) + delay + swaps, tuple(flights) if len(flights) > 1 else ())
 
 
+def _rows(inst: Instance, data: dict, to_local) -> tuple[tuple[Row, ...], list[str]]:
+    """The rows to check the plan against: the instance's, unless the plan's own sweep was cut short
+    by a time limit (``sweep.cut_short``): a whole search would give other rows, so its own
+    ``row_segments`` are used, and a note says so."""
+    sweep = data.get("sweep")
+    segments = data.get("row_segments")
+    if not (isinstance(sweep, dict) and sweep.get("cut_short") is True and isinstance(segments, list) and segments):
+        return generate_rows(inst).rows, []
+    try:
+        rows = tuple(Row(*(tuple(map(float, p)) for p in to_local([tuple(s["start"]), tuple(s["end"])])))
+                     for s in segments)
+    except (KeyError, TypeError, ValueError):
+        raise InputError("the plan's row_segments must be a list of {start: [x, y], end: [x, y]}.") from None
+    return rows, ["the plan's sweep was cut short by its time limit, so it is checked against its own rows "
+                  f"(row_segments, {len(rows)}), not those a whole search gives"]
+
+
 def _snapped(plan: Plan, graph, tol_m: float) -> Plan:
     """The plan with each route point within ``tol_m`` of a row end moved onto it (the points as
     given are rounded, or converted from lon/lat)."""
@@ -112,17 +129,20 @@ def _snapped(plan: Plan, graph, tol_m: float) -> Plan:
     return replace(plan, uavs=tuple(replace(u, route=tuple(snap(p) for p in u.route)) for u in plan.uavs))
 
 
-def _stated(data: dict, makespan: float, routes: list[UavRoute]) -> list[str]:
-    """Notes where the plan's stated makespan, UAV times or rows are not what its routes fly."""
+def _stated(data: dict, makespan: float, routes: list[UavRoute], same_fleet: bool = True) -> list[str]:
+    """Notes where the plan's stated makespan, UAV times or rows are not what its routes fly (the
+    makespan and the UAVs' times only when evaluated with the plan's own operators: other
+    operators give other launch delays)."""
     def number(v):
         return float(v) if isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) else None
 
     out = []
-    said = number(data.get("makespan_min"))
+    said = number(data.get("makespan_min")) if same_fleet else None
     if said is not None and abs(said - makespan) > STATED_TOL_MIN:
         out.append(f"the plan states a makespan of {said:.4f} min; its routes fly {makespan:.4f} min")
     for u, d in zip(routes, data["uavs"]):
-        for key, label, value in (("time_min", "time", u.time_min), ("flight_min", "flight", u.flight_min)):
+        timed = (("time_min", "time", u.time_min),) if same_fleet else ()
+        for key, label, value in (*timed, ("flight_min", "flight", u.flight_min)):
             said = number(d.get(key))
             if said is not None and abs(said - value) > STATED_TOL_MIN:
                 out.append(f"the plan states UAV {u.uav}'s {label} as {said:.4f} min; its route flies {value:.4f} min")

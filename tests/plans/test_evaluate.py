@@ -306,3 +306,24 @@ def test_evaluate_reports_targets_and_what_the_plan_misstates(tmp_path):
 
     assert_one_line_error(cli("evaluate", inst, plan), "the plan is of instance 'Jinghong Island'")
 
+
+
+def test_evaluate_checks_a_cut_sweep_against_the_plan_s_own_rows(tmp_path):
+    """solve --time-limit that cuts the sweep's search short writes a plan on other rows than a whole
+    search; evaluate checks it against its own row_segments (it called it NOT VALID), and says so.
+    Evaluated with other operators than the plan's, its times are not called misstated."""
+    inst = DATA / "bay_cells.toml"
+    out = tmp_path / "out"
+    proc = cli("solve", inst, "--method", "serpentine", "--time-limit", "0.0001", "--out", out, "--quiet")
+    assert proc.returncode == 0, proc.stderr
+    plan = out / "bay_cells_serpentine.json"
+    d = json.loads(plan.read_text(encoding="utf-8"))
+    assert d["sweep"]["cut_short"] is True
+    whole, _ = cli_json("rows", inst)
+    assert len(whole["rows"]) != len(d["row_segments"])  # so the instance's own rows would not fit
+    rep, proc = cli_json("evaluate", inst, plan)
+    assert proc.returncode == 0 and rep["valid"], rep["problems"]
+    assert len(rep["notes"]) == 1 and "cut short" in rep["notes"][0]
+    rep, _ = cli_json("evaluate", inst, plan, "--operators", "2")
+    assert rep["valid"] and len(rep["notes"]) == 1  # other delays: no "states a makespan" note
+    assert rep["uavs"][1]["time_min"] < d["uavs"][1]["time_min"]  # UAV 2 launches sooner
