@@ -106,8 +106,9 @@ def run(inst: Instance, method: str, cfg: Config | None = None, *, seed: int = 0
     if sweep_s:
         plan = plan.with_(stats={**plan.stats, "sweep_seconds": round(sweep_s, 3)})
     if sweep.cut_short:
-        plan = plan.with_(message=f"{plan.message}; the time limit stopped the search for the sweep after "
-                                  f"{sweep_s:.1f} s (the best of the sweeps tried)")
+        said = (f"the time limit of {limit_s:g} s stopped the search for the sweep after {sweep_s:.2g} s (the best "
+                "of the sweeps tried); the method had the rest")
+        plan = plan.with_(message=f"{plan.message}; {said}" if plan.message else said)
     if plan.has_routes and inst.targets:
         plan = plan.with_(targets=target_reports(inst, sweep.rows, graph, plan, rule, sweep.footprint_m))
     return Run(inst, sweep, graph, plan, rule)

@@ -180,8 +180,9 @@ def flight_altitude(given: Any, planned: Any, name: str) -> float:
                     f"plan {name} has no altitude_m; give --altitude METRES (height above the launch point).",
                     "is not an altitude; give --altitude as a positive number of metres above the launch point.")
     if alt > MAX_ALTITUDE_M:
-        raise InputError(f"--altitude {alt:g} m is not a flight altitude (more than {MAX_ALTITUDE_M:g} m); "
-                         "give metres above the launch point.")
+        what = f"--altitude {alt:g} m" if given is not None else f"the altitude_m of plan {name}, {alt:g} m,"
+        raise InputError(f"{what} is not a flight altitude (more than {MAX_ALTITUDE_M:g} m); "
+                         "give --altitude in metres above the launch point.")
     low = isinstance(planned, (int, float)) and math.isfinite(planned) and alt < planned * (1 - 1e-9)
     if given is not None and low:
         raise InputError(f"--altitude {alt:g} m is below the {planned:g} m the rows of plan {name} are spaced for: "
@@ -196,5 +197,13 @@ def preflight(name: str, crs: str | None, origin: Sequence[float] | None, altitu
     (``altitude_m``: ``--altitude``; ``planned_m``: the camera's; GeoJSON needs none)."""
     quoted = repr(name)
     _converter({"crs": crs}, quoted, origin)
+    no_altitude(fmt, altitude_m)
     if fmt != "geojson":
         flight_altitude(altitude_m, planned_m, quoted)
+
+
+def no_altitude(fmt: str, altitude_m: float | None) -> None:
+    """GeoJSON carries no altitude: an ``--altitude`` for it would be ignored, so it is refused."""
+    if fmt == "geojson" and altitude_m is not None:
+        raise InputError("--altitude is for the formats that fly at one (qgc, wpl, kml); GeoJSON has no altitude, "
+                         "so leave it out.")
