@@ -103,7 +103,7 @@ def test_dat_file_loads_into_the_coverage_model(tmp_path, speeds):
 @settings(max_examples=60, deadline=None)
 @given(seed=st.integers(0, 10_000), rows=st.integers(2, 400), k=st.integers(1, 10), long=st.booleans())
 def test_grid_neighbours_are_the_brute_force_ones(seed, rows, k, long):
-    """Row neighbours from the grid (above 1,500 rows) equal those of all pairs, ties by index: rows
+    """Row neighbours from the grid (above 1,000 rows) equal those of all pairs, ties by index: rows
     short or spanning the area (whose box of both ends the grid once searched, 19 s at 3,970 rows),
     on whole metres so that ties occur."""
     from cppmodel.routing.arcs import _brute, _grid

@@ -198,8 +198,14 @@ def _write_solve_outputs(args, inst, result, d: dict, origin) -> None:
     if args.export and result.plan.has_routes:
         from cppmodel.app.export import export_plan
 
-        written = export_plan(d, args.export, args.out or ".", origin=origin, altitude_m=args.altitude, say=_note,
-                              along=files)
+        from cppmodel.errors import PlanRejected
+
+        try:
+            written = export_plan(d, args.export, args.out or ".", origin=origin, altitude_m=args.altitude,
+                                  say=_note, along=files)
+        except PlanRejected:  # refused before anything was written: the plan JSON, map and table still are
+            write_files(files)
+            raise
         _note(f"wrote {len(written)} mission file{'s' * (len(written) > 1)} ({args.export}) in "
               f"{Path(args.out or '.').resolve()}: " + ", ".join(p.name for p in written))
     elif files:

@@ -62,7 +62,10 @@ def write_files(files: list[tuple[str | os.PathLike[str], bytes]]) -> list[Path]
             try:
                 os.replace(tmp, p)
             except OSError as exc:
-                raise InputError(f"{p}: cannot put this file in place ({exc.strerror or exc}).") from None
+                done = paths[:paths.index(p)]
+                raise InputError(f"{p}: cannot put this file in place ({exc.strerror or exc}); "
+                                 + (f"the {len(done)} before it in this output were replaced." if done else
+                                    "nothing was changed.")) from None
     finally:
         for tmp in temps:
             Path(tmp).unlink(missing_ok=True)

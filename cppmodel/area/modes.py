@@ -97,8 +97,11 @@ def auto_sweep(poly: Polygon, footprint_m: float, overlap: float, extend: bool, 
         return replace(paper, requested="auto")
     fewest = single_sweep(poly, best_rows(poly, footprint_m, overlap), footprint_m, extend, "rows")
     cap_rows, cap_len = len(fewest.rows), _row_length(fewest) * (1.0 + AUTO_MARGIN)
-    cells = cells_sweep(poly, footprint_m, overlap, extend, deadline)
-    cands, cut = [fewest, cells], cells.cut_short or past(deadline)
+    if past(deadline):  # no time for a decomposition: the fewest rows' sweep (or eq 2's) it is
+        cands, cut = [fewest], True
+    else:
+        cells = cells_sweep(poly, footprint_m, overlap, extend, deadline)
+        cands, cut = [fewest, cells], cells.cut_short or past(deadline)
     lines = None if cut else best_length(poly, footprint_m, overlap, cap_rows, cap_len)
     if lines is not None:
         cands.append(single_sweep(poly, lines, footprint_m, extend, "length"))

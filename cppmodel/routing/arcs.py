@@ -9,7 +9,7 @@ more than the lookup). Memory is O(N + M) plus that bounded memo.
 
 :func:`row_neighbours` lists, for every row, the ``k`` rows whose ends lie nearest to
 its ends (a uniform grid over the turning points, O(R k) expected time and memory;
-up to 1,500 rows, chunks of all pairs, which numpy does faster): the candidate
+up to 1,000 rows, chunks of all pairs, which numpy does faster): the candidate
 partners of every move, so no R x R table is ever built.
 """
 

@@ -176,3 +176,17 @@ def test_missions_in_a_wind_fly_the_planned_times(tmp_path):
                     seconds += geod.inv(*pos, *nxt)[2] / g
                     pos = nxt
                 assert seconds / 60 == pytest.approx(planned, rel=2e-4)
+
+
+def test_solve_keeps_its_outputs_when_the_export_is_refused(tmp_path, monkeypatch, capsys):
+    """A plan the mission check refuses (exit 1, no mission) still leaves solve's plan JSON, table and map,
+    which say why; nothing of the missions is written."""
+    import cppmodel.app.export as export
+    from cppmodel.app.cli import main
+
+    monkeypatch.setattr(export, "verify_plan", lambda plan: ["a refusal for this test"])
+    out = tmp_path / "out"
+    assert main(["solve", str(CAY), "--out", str(out), "--export", "qgc", "--quiet"]) == 1
+    assert "a refusal for this test" in capsys.readouterr().err
+    names = sorted(p.name for p in out.iterdir())
+    assert names == sorted(f"{CAY.stem}_auto{x}" for x in (".html", ".json", "_turning_points.csv"))

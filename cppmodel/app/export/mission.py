@@ -8,6 +8,8 @@ import unicodedata
 from collections.abc import Callable, Sequence
 from typing import Any
 
+import numpy as np
+
 from cppmodel.area import crs as geo
 from cppmodel.errors import InputError
 
@@ -71,6 +73,7 @@ class Mission:
             raise InputError(f"plan {self.name}: wind_m_per_s must be a pair of numbers, not {wind!r}.") from None
         if wx == 0.0 and wy == 0.0:
             return None
+        from cppmodel.graph import ground_speed  # the planner's own formula: the speed it timed each leg at
         from cppmodel.plans.planfile import plan_to_local
 
         v = _positive(u.get("speed_m_per_s", self.plan.get("speed_m_per_s")), f"plan {self.name} has no speed; "
@@ -79,12 +82,13 @@ class Mission:
             pts = plan_to_local(self.plan)([self.point(p, f"uavs[{i}].route") for p in u["route"]])
         except ValueError as exc:  # a local_crs that is no frame
             raise InputError(f"plan {self.name}: {exc}; {SOLVE_HINT}.") from None
-        out = []
-        for (x0, y0), (x1, y1) in zip(pts, pts[1:]):
-            d = math.hypot(x1 - x0, y1 - y0)
-            along = 0.0 if d == 0 else (wx * (x1 - x0) + wy * (y1 - y0)) / d
-            out.append(along + math.sqrt(max(v * v - (wx * wx + wy * wy) + along * along, 0.0)))
-        return out
+        step = np.diff(np.asarray(pts, dtype=float), axis=0)
+        with np.errstate(invalid="ignore"):
+            g = ground_speed(step[:, 0], step[:, 1], v, (wx, wy))
+        if not np.all(np.isfinite(g) & (g > 0)):
+            raise InputError(f"plan {self.name}: its wind of {math.hypot(wx, wy):g} m/s is at or above the airspeed "
+                             f"{v:g} m/s; {SOLVE_HINT}.")
+        return [float(x) for x in g]
 
     def point(self, value: Any, where: str) -> Point:
         """Validate one ``[x, y]`` pair of finite numbers (not yet converted)."""
