@@ -25,7 +25,7 @@ from shapely.geometry.polygon import orient
 
 from cppmodel.area.frame import Sweep, SweepCell, direction, min_width_direction
 from cppmodel.area.lines import Lines
-from cppmodel.area.model import Row
+from cppmodel.area.model import APART_M, Row
 from cppmodel.area.order import flatten, order_blocks
 from cppmodel.area.sweeps import best_length, flight_m, ordered, single_sweep
 
@@ -193,11 +193,34 @@ def cells_sweep(poly: Polygon, footprint_m: float, overlap: float, extend: bool,
     return replace(best, cut_short=cut) if cut else best
 
 
+def apart(rows: list[Row]) -> list[Row]:
+    """The rows with every end its own point: where two cells' rows meet at a point of the cut between
+    them (a chevron's two arms, swept each its own way, meet on its axis), the later row's end is
+    drawn back along the row by ``2 APART_M`` (2 mm: a route could not tell the two ends apart,
+    :func:`cppmodel.area.model.distinct_points`; the strip's sliver is 2 mm long)."""
+    seen: dict[tuple[int, int], list[tuple[float, float]]] = {}
+    out = []
+    for r in rows:
+        ends = []
+        for p, other in ((r.start, r.end), (r.end, r.start)):
+            cx, cy = math.floor(p[0] / APART_M), math.floor(p[1] / APART_M)
+            near = any(math.dist(p, q) < APART_M for dx in (-1, 0, 1) for dy in (-1, 0, 1)
+                       for q in seen.get((cx + dx, cy + dy), ()))
+            if near:
+                t = 2 * APART_M / math.dist(p, other)
+                p = (p[0] + (other[0] - p[0]) * t, p[1] + (other[1] - p[1]) * t)
+            ends.append(p)
+        for p in ends:
+            seen.setdefault((math.floor(p[0] / APART_M), math.floor(p[1] / APART_M)), []).append(p)
+        out.append(Row(ends[0], ends[1], r.label) if ends != [r.start, r.end] else r)
+    return out
+
+
 def assemble(parts: list[Cell], footprint_m: float, extend: bool) -> Sweep:
     """One sweep of the cells: each cell's rows contiguous, cells in the order of shortest jumps."""
     blocks = [ordered(p.poly, p.lines, True) if extend else list(p.rows) for p in parts]
     order = order_blocks(blocks)
-    rows = flatten(blocks, order)
+    rows = apart(flatten(blocks, order))
     cells, first = [], 0
     for i, _ in order:
         ln = parts[i].lines

@@ -109,9 +109,11 @@ SHAPES = [Polygon(c) for c in CONCAVE.values()] + [LAKE]
 @pytest.mark.parametrize("mode", SWEEP_METHODS)
 @pytest.mark.parametrize("k", range(len(SHAPES)))
 def test_rows_lie_in_the_area_and_end_on_its_boundary(mode, k):
-    """Every mode: each row inside the area, both ends on its boundary (shell or hole; or a cell's cut)."""
+    """Every mode: each row inside the area, both ends on its boundary (shell or hole; or a cell's cut), and
+    every row end its own point (two cells' rows met on the chevron's axis, which solve then refused)."""
     poly = SHAPES[k]
     s = plan_sweep(poly, L, C, mode, False)
+    distinct_points((-1e6, -1e6), s.rows, "rows")
     rings = [poly.exterior, *poly.interiors]
     for r in s.rows:
         assert poly.buffer(1e-6).contains(LineString([r.start, r.end]))
