@@ -72,11 +72,11 @@ def test_evaluate_finds_a_leg_that_is_no_row():
     """A pair of turning points that is not a row, and an odd point count, are reported."""
     data = read_plan(PLANS / "hongxiu_1op_2uav_priority.json")
     route = [list(p) for p in data["uavs"][0]["route"]]
-    route[1] = [route[1][0] + 50.0, route[1][1]]
+    route[1] = [route[1][0] + 50.0123456, route[1][1]]
     rep = evaluate(load_instance(PRINTED / "hongxiu_printed.toml"), {"uavs": [{"route": route}] + data["uavs"][1:]})
     assert not rep["valid"] and any("which is no row" in p for p in rep["problems"])
     moved = f"[{route[1][0]:.2f}, {route[1][1]:.2f}]"  # in the instance's coordinates, to the centimetre
-    assert any(moved in p for p in rep["problems"]), rep["problems"]
+    assert any(moved in p for p in rep["problems"]) and not any(str(route[1][0]) in p for p in rep["problems"])
     odd = {"uavs": [{"route": route[:-1]}] + data["uavs"][1:]}
     rep = evaluate(load_instance(PRINTED / "hongxiu_printed.toml"), odd)
     assert any("odd number" in p for p in rep["problems"])
