@@ -34,6 +34,7 @@ from cppmodel.sortiesets import set_partition
 
 load_config = registry.load_config
 SWEEP_SHARE = 0.5  # of --time-limit, at most, for choosing the rows (the search among cell decompositions)
+METHOD_SHARE = 0.1  # of --time-limit, at least, for the method, however long the row choice took
 SORTIE_FLEET_METHODS = ("fast", "auto")  # also plan each sortie as a UAV (cppmodel.sortieplan.sortie_fleet)
 
 
@@ -74,8 +75,8 @@ def run(inst: Instance, method: str, cfg: Config | None = None, *, seed: int = 0
         share = None if time_limit_s is None else time_limit_s * SWEEP_SHARE
         sweep, sweep_s = choose_rows(inst, progress, "" if share is None else
                                      f"; --time-limit gives it {share:g} s", wall_s=share)
-        if time_limit_s is not None:  # the method has what the row choice left, a tenth at least
-            time_limit_s = max(time_limit_s - sweep_s, time_limit_s * (1 - SWEEP_SHARE) / 5)
+        if time_limit_s is not None:  # the method has what the row choice left
+            time_limit_s = max(time_limit_s - sweep_s, time_limit_s * METHOD_SHARE)
     if m.dense:
         check_dense(len(sweep.rows), inst.fleet.uavs, method, cfg.limits.max_dense_mb)
     graph = graph_of(inst, sweep.rows)

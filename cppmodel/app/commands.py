@@ -180,7 +180,7 @@ def _export_preflight(args, inst, origin) -> None:
 def _write_solve_outputs(args, inst, result, d: dict, origin) -> None:
     """The plan JSON, turning points and map (--out) and the mission files (--export): written as
     one set, whole or not at all."""
-    from cppmodel.app.io import json_bytes, write_files
+    from cppmodel.app.io import csv_bytes, json_bytes, write_files
     from cppmodel.app.report import turning_points
 
     files = []
@@ -188,7 +188,7 @@ def _write_solve_outputs(args, inst, result, d: dict, origin) -> None:
         stem = _out_stem(args, inst)
         out = Path(args.out)
         files += [(out / f"{stem}.json", json_bytes(d)),
-                  (out / f"{stem}_turning_points.csv", turning_points(d).to_csv(index=False).encode("utf-8"))]
+                  (out / f"{stem}_turning_points.csv", csv_bytes(turning_points(d)))]
         if result.plan.has_routes:
             from cppmodel.app.webmap import map_html
 
@@ -197,7 +197,6 @@ def _write_solve_outputs(args, inst, result, d: dict, origin) -> None:
             files.append((out / f"{stem}.png", _drawn(result)))
     if args.export and result.plan.has_routes:
         from cppmodel.app.export import export_plan
-
         from cppmodel.errors import PlanRejected
 
         try:

@@ -95,9 +95,14 @@ def write_json(path: str | os.PathLike[str], obj: Any) -> Path:
     return write_bytes(path, json_bytes(obj))
 
 
+def csv_bytes(frame: Any) -> bytes:
+    """A pandas DataFrame as CSV (no index), as every table is written."""
+    return frame.to_csv(index=False).encode("utf-8")
+
+
 def write_csv(path: str | os.PathLike[str], frame: Any) -> Path:
     """Write a pandas DataFrame as CSV (no index), atomically."""
-    return write_text(path, frame.to_csv(index=False))
+    return write_bytes(path, csv_bytes(frame))
 
 
 def figure_bytes(fig: Any, dpi: int = 120) -> bytes:
