@@ -326,8 +326,9 @@ def test_altitude_argument_and_missing_altitude(tmp_path):
     rows = read_wpl(export_plan(plan, "wpl", tmp_path / "any", altitude_m=30)[0])  # no camera: any altitude
     assert {float(r[10]) for r in rows[1:-1]} == {30.0}
     assert export_plan(plan, "geojson", tmp_path / "g")[0].suffix == ".geojson"
-    with pytest.raises(InputError, match="GeoJSON has no altitude"):
-        export_plan(plan, "geojson", tmp_path / "g", altitude_m=30)  # it would be ignored
+    assert export_plan(plan, "geojson", tmp_path / "g", altitude_m=30)  # accepted (docs/export.md's example)
+    with pytest.raises(InputError, match="below the 120 m"):
+        export_plan(cay_plan(), "geojson", tmp_path / "g", altitude_m=30)  # but held to the camera's rule
     with pytest.raises(InputError, match="the altitude_m of plan 'Sand Cay', 12000 m, is not a flight altitude"):
         export_plan(cay_plan() | {"altitude_m": 12000}, "kml", tmp_path / "k")  # no --altitude was given
     with pytest.raises(InputError, match="--altitude"):

@@ -15,7 +15,7 @@ from pathlib import Path
 
 from cppmodel.app import io as cio
 from cppmodel.app.export.maps import colour, geojson, kml, plot_geojson
-from cppmodel.app.export.mission import Mission, no_altitude
+from cppmodel.app.export.mission import Mission, flight_altitude
 from cppmodel.app.export.waypoints import FIRMWARE_TYPES, missions, qgc, wpl
 from cppmodel.errors import InputError, PlanRejected
 from cppmodel.plans.planfile import verify_plan
@@ -80,8 +80,9 @@ def export_plan(plan: dict, fmt: str, out_dir, *, origin: tuple[float, float] | 
         if problems:
             name = repr(str(plan.get("instance") or "plan")) if isinstance(plan, dict) else "''"
             raise PlanRejected(f"plan {name} cannot become a mission: " + "; ".join(problems) + ".")
-    no_altitude(fmt, altitude_m)
     m = Mission(plan, origin, altitude_m, plan_name)
+    if fmt == "geojson" and altitude_m is not None:  # GeoJSON has no altitude; one given is held to the rule
+        flight_altitude(altitude_m, plan.get("altitude_m"), m.name)
     out = Path(out_dir)
     files = mission_files(m, fmt, out, firmware)
     plan_id, before = _identity(plan), _recorded(out, m.stem)

@@ -201,13 +201,5 @@ def preflight(name: str, crs: str | None, origin: Sequence[float] | None, altitu
     (``altitude_m``: ``--altitude``; ``planned_m``: the camera's; GeoJSON needs none)."""
     quoted = repr(name)
     _converter({"crs": crs}, quoted, origin)
-    no_altitude(fmt, altitude_m)
-    if fmt != "geojson":
+    if fmt != "geojson" or altitude_m is not None:  # GeoJSON needs none; one given is checked all the same
         flight_altitude(altitude_m, planned_m, quoted)
-
-
-def no_altitude(fmt: str, altitude_m: float | None) -> None:
-    """GeoJSON carries no altitude: an ``--altitude`` for it would be ignored, so it is refused."""
-    if fmt == "geojson" and altitude_m is not None:
-        raise InputError("--altitude is for the formats that fly at one (qgc, wpl, kml); GeoJSON has no altitude, "
-                         "so leave it out.")
