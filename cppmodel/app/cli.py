@@ -66,7 +66,8 @@ def _solve(sub) -> None:
     s.add_argument("--config", help="TOML config (solver, options, method parameters)")
     s.add_argument("--solver", help="solver name, overrides solver.name")
     s.add_argument("--time-limit", type=float,
-                   help="seconds for whichever method runs (overrides solver.time_limit_s and the methods' limits)")
+                   help="seconds for the call: the row choice (half at most), then whichever method runs "
+                        "(overrides solver.time_limit_s and the methods' limits)")
     s.add_argument("--iterations", type=int, help="iterations for seeded methods (overrides their config)")
     s.add_argument("--seed", type=_seed, default=0, help="seed for the seeded methods (a non-negative integer)")
     s.add_argument("--model", help="model for --method milp: a name in models/ or a .py file (default coverage)")
