@@ -114,6 +114,10 @@ def cmd_solve(args) -> int:
         result = run(inst, args.method, cfg, seed=args.seed, model=args.model, time_limit_s=args.time_limit,
                      iterations=args.iterations, progress=progress)
     d = plan_dict(result)
+    if origin is not None and args.export:  # where the missions put the metric frame's (0, 0): export finds it
+        from cppmodel.plans.planfile import with_checksum
+
+        d = with_checksum({**d, "origin_lonlat": list(origin)})
     _write_solve_outputs(args, inst, result, d, origin)
     if args.json:
         _print_json(d)

@@ -190,3 +190,23 @@ def test_solve_keeps_its_outputs_when_the_export_is_refused(tmp_path, monkeypatc
     assert "a refusal for this test" in capsys.readouterr().err
     names = sorted(p.name for p in out.iterdir())
     assert names == sorted(f"{CAY.stem}_auto{x}" for x in (".html", ".json", "_turning_points.csv"))
+
+
+def test_a_metric_plan_remembers_the_origin_its_missions_were_put_at(tmp_path):
+    """solve --export --origin on a metric instance records the origin in the plan (origin_lonlat), so a
+    later export of that plan in another format needs no --origin and lands on the same points."""
+    from conftest import INSTANCES
+
+    out = tmp_path / "out"
+    d, proc = cli_json("solve", INSTANCES / "hongxiu.toml", "--out", out, "--export", "wpl", "--origin", "114.48,10.37")
+    assert proc.returncode == 0, proc.stderr
+    assert d["origin_lonlat"] == [114.48, 10.37] and verify_plan(d) == []
+    plan = next(out.glob("*_auto.json"))
+    assert json.loads(plan.read_text())["origin_lonlat"] == [114.48, 10.37]
+    again = tmp_path / "again"
+    proc = cli("export", plan, "--format", "wpl", "--out", again)
+    assert proc.returncode == 0, proc.stderr
+    first = {p.name: p.read_text() for p in out.glob("*.waypoints")}
+    assert first and {p.name: p.read_text() for p in again.glob("*.waypoints")} == first
+    plain, _ = cli_json("solve", INSTANCES / "hongxiu.toml")
+    assert "origin_lonlat" not in plain

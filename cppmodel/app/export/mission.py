@@ -127,6 +127,9 @@ def _converter(plan: dict, name: str, origin: Sequence[float] | None) -> Callabl
     """A function turning the plan's (x, y) points into (lon, lat)."""
     crs = plan.get("crs")
     if crs is None:
+        recorded = plan.get("origin_lonlat")  # the --origin that solve --export was given, if any
+        if origin is None and isinstance(recorded, list) and len(recorded) == 2:
+            origin = recorded
         if origin is None:
             raise InputError(f"plan {name} has no geographic reference (crs is null); "
                              "give --origin LON,LAT to place its local metre frame on the map.")
