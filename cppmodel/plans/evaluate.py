@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import math
 
-from cppmodel.plans.checker import leg_minutes, plan_problems, route_rows, sorties_of
+from cppmodel.plans.checker import NodeIndex, leg_minutes, plan_problems, route_rows, sorties_of
 from cppmodel.errors import InputError
 from cppmodel.area.geometry import generate_rows
 from cppmodel.area.model import Instance, Row
@@ -114,17 +114,15 @@ def _rows(inst: Instance, data: dict, to_local) -> tuple[tuple[Row, ...], list[s
 
 
 def _snapped(plan: Plan, graph, tol_m: float) -> Plan:
-    """The plan with each route point within ``tol_m`` of a row end moved onto it (the points as
-    given are rounded, or converted from lon/lat)."""
-    import numpy as np
+    """The plan with each route point within ``tol_m`` of a node (a row end, the launch point) moved
+    onto it (the points as given are rounded, or converted from lon/lat)."""
     from dataclasses import replace
 
-    ends = graph.points[1:]
+    node = NodeIndex(graph, tol_m)
 
     def snap(p):
-        d = np.hypot(*(ends - p).T)
-        i = int(np.argmin(d))
-        return tuple(map(float, ends[i])) if d[i] <= tol_m else p
+        i = node(p)
+        return p if i is None else tuple(map(float, graph.points[i]))
 
     return replace(plan, uavs=tuple(replace(u, route=tuple(snap(p) for p in u.route)) for u in plan.uavs))
 

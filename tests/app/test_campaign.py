@@ -163,14 +163,8 @@ def test_run_task_child_failures():
 def test_sigkill_of_the_client_then_resume(grid, campaign, tmp_path):
     """Client killed with SIGKILL mid-run, rerun: every task exactly once, the uninterrupted numbers."""
     out = tmp_path / "killed"
-    cmd = [sys.executable, "-m", "cppmodel.app.cli", "bench", str(grid), "--out", str(out), "--workers", "2"]
-    proc = subprocess.Popen(cmd, cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
-                            start_new_session=True)
+    proc = _campaign_under_way(grid, out, 4, subprocess.DEVNULL)
     try:
-        deadline = time.monotonic() + 60
-        while len(list((out / "tasks").glob("*.json"))) < 4 and proc.poll() is None and time.monotonic() < deadline:
-            time.sleep(0.02)
-        assert proc.poll() is None, f"the campaign ended before the kill: {proc.stderr.read()}"
         os.kill(proc.pid, signal.SIGKILL)
         proc.wait()
     finally:
@@ -187,14 +181,8 @@ def test_ctrl_c_of_a_campaign_is_one_line(grid, tmp_path):
     """Ctrl-C in a terminal reaches every process of the job, the cluster's workers too: exit 130
     with one line after the progress, no worker's traceback, no warning of the cancelled tasks."""
     out = tmp_path / "interrupted"
-    cmd = [sys.executable, "-m", "cppmodel.app.cli", "bench", str(grid), "--out", str(out), "--workers", "2"]
-    proc = subprocess.Popen(cmd, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                            start_new_session=True)
+    proc = _campaign_under_way(grid, out, 2, subprocess.PIPE)
     try:
-        deadline = time.monotonic() + 60
-        while len(list((out / "tasks").glob("*.json"))) < 2 and proc.poll() is None and time.monotonic() < deadline:
-            time.sleep(0.02)
-        assert proc.poll() is None, f"the campaign ended before Ctrl-C: {proc.stderr.read()}"
         os.killpg(proc.pid, signal.SIGINT)  # what a terminal does: the whole process group
         stdout, stderr = proc.communicate(timeout=60)
     finally:
@@ -203,6 +191,19 @@ def test_ctrl_c_of_a_campaign_is_one_line(grid, tmp_path):
     assert stderr.splitlines()[-1] == "cppmodel: interrupted (Ctrl-C).", stderr
     assert "Traceback" not in stderr and "CancelledError" not in stderr and "KeyboardInterrupt" not in stderr, stderr
     assert stdout == ""
+
+
+def _campaign_under_way(grid, out, done: int, stdout) -> subprocess.Popen:
+    """`cppmodel bench GRID --out OUT` in a session of its own, once ``done`` tasks are written."""
+    cmd = [sys.executable, "-m", "cppmodel.app.cli", "bench", str(grid), "--out", str(out), "--workers", "2"]
+    proc = subprocess.Popen(cmd, cwd=ROOT, stdout=stdout, stderr=subprocess.PIPE, text=True, start_new_session=True)
+    deadline = time.monotonic() + 60
+    while len(list((out / "tasks").glob("*.json"))) < done and proc.poll() is None and time.monotonic() < deadline:
+        time.sleep(0.02)
+    if proc.poll() is not None:
+        _end_session(proc.pid)
+        raise AssertionError(f"the campaign ended before {done} tasks were written: {proc.stderr.read()}")
+    return proc
 
 
 def _end_session(pid: int, wait_s: float = 15.0) -> None:
