@@ -18,6 +18,7 @@ from cppmodel.area.geometry import Sweep, generate_rows
 from cppmodel.area.limits import check_dense, check_size
 from cppmodel.area.model import Instance, Row
 from cppmodel.bounds import lower_bound
+from cppmodel.bounds.flysets import stopped_by_time
 from cppmodel.budget import Budget
 from cppmodel.config import Config
 from cppmodel.errors import InputError, PlanError
@@ -99,10 +100,17 @@ def run(inst: Instance, method: str, cfg: Config | None = None, *, seed: int = 0
     if plan.has_routes and (plan.bound_min is None or m.kind == "milp"):
         plan = with_proven_bound(plan, problem, cfg)
     if sorties and plan.has_routes and not plan.stats.get("planned_sorties"):
-        one_battery, counted = plan, lower_bound(graph, problem.prio, cfg.limits.flyable_sets)  # once, for both cuts
-        plan = in_sorties(plan, graph, problem.prio, counted)
+        deadline = None if budget.wall_s is None else started + budget.wall_s
+        counted = lower_bound(graph, problem.prio, cfg.limits.flyable_sets, deadline)  # once, for both cuts
+        one_battery, plan = plan, in_sorties(plan, graph, problem.prio, counted)
         if m.name in SORTIE_FLEET_METHODS and plan.has_routes:
             plan = _sortie_stages(plan, one_battery, problem, graph, cfg, budget, started, seed, counted, limit_s)
+        if stopped_by_time(graph):
+            limit = budget.wall_s if limit_s is None else limit_s
+            said = (f"the time limit of {limit:g} s stopped the listing of the row sets one battery flies, which the "
+                    "flyable-set bound and the set partition need")
+            plan = plan.with_(message=f"{plan.message}; {said}" if plan.message else said,
+                              stats={**plan.stats, "flyable_sets_stopped": True})
     plan = _checked(plan, m, graph, problem.prio)
     if sweep_s:
         plan = plan.with_(stats={**plan.stats, "sweep_seconds": round(sweep_s, 3)})

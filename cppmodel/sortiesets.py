@@ -168,7 +168,7 @@ def set_partition(plan: Plan, graph: Graph, prio=None, nodes: int = 1, wall_s: f
     if not graph.multi_sortie or not plan.has_routes or all(len(u.sorties) <= 1 for u in plan.uavs):
         return plan
     t0 = time.perf_counter()
-    listed = flyable_sets(graph, prio, max_sets)
+    listed = flyable_sets(graph, prio, max_sets, None if wall_s is None else t0 + wall_s)
     if listed is None:
         return plan
     sets, flights = listed

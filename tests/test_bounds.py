@@ -437,8 +437,34 @@ def test_the_targets_first_flights_have_a_work_cap_of_their_own(monkeypatch):
              and max(map(len, fs.flyable_sets(g)[0])) >= 3)
     prio = PriorityRows((0,), (False,), (1,), None)
     assert fs.flyable_sets(g, prio) is not None
-    fs._LAST[:] = [None, None, None, {}]
+    fs._LAST[:] = [None, None, None, {}, None]
     monkeypatch.setattr(fs, "TARGETS_WORK", 1.0)
     assert fs.flyable_sets(g, prio) is None and fs.flyable_sets(g) is not None
     assert flyable_bound(g, prio) == 0.0
-    fs._LAST[:] = [None, None, None, {}]
+    fs._LAST[:] = [None, None, None, {}, None]
+
+
+def test_a_deadline_stops_the_listing_and_a_later_call_with_time_lists_again():
+    """Past its deadline the listing gives way (None) and stopped_by_time says so, and so does the
+    flyable-set bound (0: the cheap bounds stand); a call with no more time reuses the stop, one without
+    a deadline lists the same sets as ever; with targets, a deadline passed before their flights stops too."""
+    import time
+
+    from cppmodel.bounds import flysets as fs
+    from cppmodel.bounds.flyable import flyable_bound
+
+    g = next(g for g in (_battery(s) for s in range(40)) if fs.flyable_sets(g) is not None
+             and max(map(len, fs.flyable_sets(g)[0])) >= 3)
+    sets, flights = fs.flyable_sets(g)
+    fs._LAST[:] = [None, None, None, {}, None]
+    gone = time.perf_counter() - 1.0
+    assert fs.flyable_sets(g, deadline=gone) is None and fs.stopped_by_time(g)
+    assert flyable_bound(g, None, None, gone - 1.0) == 0.0 and fs.stopped_by_time(g)
+    assert lower_bound(g, None, None, gone)[1] != "flyable sets"
+    again = fs.flyable_sets(g)
+    assert again[0] == sets and np.array_equal(again[1], flights) and not fs.stopped_by_time(g)
+    assert fs.flyable_sets(g, deadline=time.perf_counter() + 60.0)[0] == sets
+    prio = PriorityRows((0,), (False,), (1,), None)
+    assert fs.flyable_sets(g, prio, deadline=gone) is None and fs.stopped_by_time(g)
+    assert fs.flyable_sets(g, prio) is not None and not fs.stopped_by_time(g)
+    fs._LAST[:] = [None, None, None, {}, None]

@@ -169,7 +169,8 @@ def _least_time(graph: Graph, work: float, d: np.ndarray) -> float:
     return least(covers, lo, max(lo, float(d.max())) + work + 1.0)
 
 
-def lower_bound(graph: Graph, prio=None, flyable_sets: int | None = None) -> tuple[float, str]:
+def lower_bound(graph: Graph, prio=None, flyable_sets: int | None = None, deadline: float | None = None
+                ) -> tuple[float, str]:
     """The best proven lower bound on the optimal makespan, and which argument gives it.
 
     Parameters
@@ -180,6 +181,9 @@ def lower_bound(graph: Graph, prio=None, flyable_sets: int | None = None) -> tup
         Targets first: fixes target rows' directions and the fewest UAVs that can own them.
     flyable_sets : int, optional
         The flyable-set bound's listing cap (``[limits] flyable_sets``; default 60,000).
+    deadline : float, optional
+        A ``time.perf_counter()`` reading (the run's time limit) after which the flyable-set
+        listing gives way (:func:`~cppmodel.bounds.flysets.stopped_by_time` says so).
 
     Returns
     -------
@@ -192,6 +196,6 @@ def lower_bound(graph: Graph, prio=None, flyable_sets: int | None = None) -> tup
     found = {"out-and-back": out_and_back(graph, prio), "workload": workload(graph, prio),
              "reach": reach(graph, prio)}
     if graph.multi_sortie:
-        found["flyable sets"] = flyable_bound(graph, prio, flyable_sets)
+        found["flyable sets"] = flyable_bound(graph, prio, flyable_sets, deadline)
     name = max(found, key=lambda k: (found[k], k))
     return found[name], name

@@ -114,16 +114,17 @@ class CoverLP:
         return self.rc
 
 
-def flyable_bound(graph: Graph, prio=None, max_sets: int | None = None) -> float:
-    """The flyable-set bound (module docstring); 0 without battery swaps or above the listing's caps
-    (``max_sets``: :func:`~cppmodel.bounds.flysets.flyable_sets`).
+def flyable_bound(graph: Graph, prio=None, max_sets: int | None = None, deadline: float | None = None) -> float:
+    """The flyable-set bound (module docstring); 0 without battery swaps, above the listing's caps
+    (``max_sets``: :func:`~cppmodel.bounds.flysets.flyable_sets`) or where ``deadline`` stops the
+    listing (the LPs that follow are not stopped: 0.6 s over 278,478 sets).
 
     With targets (``prio``) a set holding target rows is charged its targets-first flight
     (:func:`~cppmodel.bounds.flysets.targets_first`), and dropped where that is over the battery.
     """
     if not graph.multi_sortie or graph.n_rows == 0:
         return 0.0
-    listed = flyable_sets(graph, prio, max_sets)
+    listed = flyable_sets(graph, prio, max_sets, deadline)
     if listed is None:
         return 0.0
     sets, flights = listed

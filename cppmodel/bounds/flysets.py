@@ -13,10 +13,13 @@ flies them first (:func:`targets_first`).
 
 The listing is capped (``MAX_SETS`` sets, ``MAX_WORK`` Held-Karp operations, both scaled by
 ``[limits] flyable_sets``, and ``TARGETS_WORK`` for the targets-first flights): with a battery
-that flies many rows the sets explode, and :func:`flyable_sets` returns None.
+that flies many rows the sets explode, and :func:`flyable_sets` returns None. So it does when
+a ``deadline`` (the run's time limit) passes first; :func:`stopped_by_time` then says so.
 """
 
 from __future__ import annotations
+
+import time
 
 import numpy as np
 
@@ -115,11 +118,16 @@ def _fastest(graph: Graph) -> int:
     return int(np.argmax(graph.airspeed))
 
 
-def flyable_sets(graph: Graph, prio=None, max_sets: int | None = None
+def flyable_sets(graph: Graph, prio=None, max_sets: int | None = None, deadline: float | None = None
                  ) -> tuple[list[tuple[int, ...]], np.ndarray] | None:
     """Every row set one battery can fly (fastest UAV), with its least closed flight; None above the
     caps (``max_sets`` sets, default ``MAX_SETS``; ``MAX_WORK`` Held-Karp element operations and
-    ``MAX_CANDIDATES`` sets of one size to try, both scaled by ``max_sets / MAX_SETS``).
+    ``MAX_CANDIDATES`` sets of one size to try, both scaled by ``max_sets / MAX_SETS``), or when
+    ``deadline`` (a ``time.perf_counter()`` reading) passes before the listing ends.
+
+    The graph's last listing is remembered: the bound and the set partition of one run share
+    it. A listing the deadline stopped (:func:`stopped_by_time`) serves only the calls whose
+    deadline is no later; the targets-first flights are not begun past the deadline.
 
     With targets (``prio``) a set holding target rows carries its targets-first flight
     (:func:`targets_first`), and the sets that one battery then no longer flies are left out.
@@ -133,8 +141,12 @@ def flyable_sets(graph: Graph, prio=None, max_sets: int | None = None
         return None
     scale = 1.0 if max_sets is None else max_sets / MAX_SETS
     key = (MAX_SETS * scale, MAX_WORK * scale, MAX_CANDIDATES * scale)
-    if _LAST[0] is not graph or _LAST[1] != key:  # the bound and the set partition list the same graph's sets
-        _LAST[:] = [graph, key, _listed(graph, *key), {}]
+    stopped = _LAST[4]  # a listing stopped at that deadline serves calls with no more time only
+    if _LAST[0] is not graph or _LAST[1] != key or (stopped is not None and (deadline is None or deadline > stopped)):
+        try:  # the bound and the set partition list the same graph's sets
+            _LAST[:] = [graph, key, _listed(graph, *key, deadline), {}, None]
+        except _Stopped:
+            _LAST[:] = [graph, key, None, {}, deadline]
     listed, by_targets = _LAST[2], _LAST[3]
     if listed is None or prio is None:
         return listed
@@ -144,6 +156,9 @@ def flyable_sets(graph: Graph, prio=None, max_sets: int | None = None
         others = np.array([len(s) - len(rows.intersection(s)) for s in sets if not rows.isdisjoint(s)], dtype=float)
         if float((others ** 2 * 4.0 * 2.0 ** others).sum()) > TARGETS_WORK * scale:
             by_targets[prio] = None  # Held-Karp from scratch over each target set's other rows: over its cap
+        elif deadline is not None and time.perf_counter() > deadline:
+            _LAST[4] = deadline  # stopped before the targets-first flights (a call with more time lists again)
+            return None
         else:
             f = targets_first(graph, _fastest(graph), sets, flights, prio)
             keep = f <= graph.max_flight_time_min * (1 + TOL) + TOL
@@ -151,12 +166,21 @@ def flyable_sets(graph: Graph, prio=None, max_sets: int | None = None
     return by_targets[prio]
 
 
-_LAST: list = [None, None, None, {}]  # the last graph listed (graphs are frozen), the caps, its sets, and
-# those sets with each set of targets first
+_LAST: list = [None, None, None, {}, None]  # the last graph listed (graphs are frozen), the caps, its sets,
+# those sets with each set of targets first, and the deadline that stopped the listing (None: it ended)
 
 
-def _listed(graph: Graph, max_sets: float, max_work: float, max_candidates: float):
-    """:func:`flyable_sets` without the cache.
+def stopped_by_time(graph: Graph) -> bool:
+    """Whether the last listing of ``graph`` was stopped by its deadline (not by the caps)."""
+    return _LAST[0] is graph and _LAST[4] is not None
+
+
+class _Stopped(Exception):
+    """The listing's deadline passed."""
+
+
+def _listed(graph: Graph, max_sets: float, max_work: float, max_candidates: float, deadline: float | None = None):
+    """:func:`flyable_sets` without the cache; raises :class:`_Stopped` past ``deadline``.
 
     Held-Karp grows with the listing: the open flights ``dp(S, j, f)`` of every listed set are
     kept for one size, and a candidate S of the next is priced from its subsets S - j, all of
@@ -175,7 +199,7 @@ def _listed(graph: Graph, max_sets: float, max_work: float, max_candidates: floa
         work += len(level) * 4.0 * q * q
         if work > max_work or len(sets) + rate * len(level) > 2 * max_sets:
             return None  # over the cap, or twice over it if the last size's share flies: skip the pricing
-        f, dp = _grown(t, level, dp, index)
+        f, dp = _grown(t, level, dp, index, deadline)
         keep = f <= cap
         rate = float(keep.mean())
         level, f, dp = level[keep], f[keep], dp[keep]
@@ -192,15 +216,18 @@ def _listed(graph: Graph, max_sets: float, max_work: float, max_candidates: floa
     return sets, np.concatenate(flights) if flights else np.zeros(0)
 
 
-def _grown(t, level: np.ndarray, dp: np.ndarray | None, index: tuple | None):
+def _grown(t, level: np.ndarray, dp: np.ndarray | None, index: tuple | None, deadline: float | None = None):
     """Closed flights of the sets of ``level`` (n, q) and their open flights (n, 2q): column 2 j + f
     ends by flying the set's j-th row in direction f. ``t``: the UAV's arc times (:func:`_timer`).
     ``dp`` and ``index`` on entry: the previous size's open flights, and its sets sorted (as
-    :func:`_void`) with their places, which hold every S - j (None for single rows)."""
+    :func:`_void`) with their places, which hold every S - j (None for single rows). Raises
+    :class:`_Stopped` when ``deadline`` has passed before a batch."""
+    if deadline is not None and time.perf_counter() > deadline:
+        raise _Stopped
     n, q = level.shape
     per = max(1, _BATCH_ELEMENTS // (4 * q * q))
     if n > per:
-        parts = [_grown(t, level[i:i + per], dp, index) for i in range(0, n, per)]
+        parts = [_grown(t, level[i:i + per], dp, index, deadline) for i in range(0, n, per)]
         return np.concatenate([p[0] for p in parts]), np.concatenate([p[1] for p in parts])
     entry = 2 * level[:, :, None] + 1 + np.array([0, 1])  # (n, q, 2) node entering each row, each way
     exit_ = 2 * level[:, :, None] + 2 - np.array([0, 1])

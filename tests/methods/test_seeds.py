@@ -92,6 +92,22 @@ def test_sortie_stages_share_the_time_limit(monkeypatch):
     assert len(seen) == 1 and 0 < seen[0].wall_s < 30.0
 
 
+def test_the_flyable_set_listing_keeps_to_the_time_limit():
+    """With battery swaps the listing of the row sets one battery flies (the flyable-set bound, the set
+    partition) stops at the run's time limit: the plan passes the checker, its bound is still below it,
+    and its message and stats say what stopped; without a limit the same instance lists them."""
+    from cppmodel.plans.checker import plan_problems
+    from plans.test_sorties import _battery_instance
+
+    inst = _battery_instance(3)
+    r = run(inst, "fast", time_limit_s=0.001)
+    assert plan_problems(r.plan, r.graph) == [] and r.plan.stats["flyable_sets_stopped"] is True
+    assert r.plan.bound_min <= r.plan.makespan_min
+    assert "the time limit of 0.001 s stopped the listing of the row sets one battery flies" in r.plan.message
+    free = run(inst, "fast")
+    assert "flyable_sets_stopped" not in free.plan.stats and "stopped the listing" not in free.plan.message
+
+
 def test_the_second_fleet_candidate_shares_the_limit_too(monkeypatch):
     """With targets, the fleet planned targets first runs on what the first candidate left; when that
     is nothing it is skipped and the plan says so."""
