@@ -159,8 +159,9 @@ def cmd_evaluate(args) -> int:
     if args.json:
         _print_json(rep)
     else:
+        span = "no routes" if rep["makespan_min"] is None else f"makespan {rep['makespan_min']:.4f} min"
         print(f"{rep['instance']}: {len(rep['uavs'])} UAVs, {rep['operators']} operator(s)   "
-              f"makespan {rep['makespan_min']:.4f} min   {'valid' if rep['valid'] else 'NOT VALID'}")
+              f"{span}   {'valid' if rep['valid'] else 'NOT VALID'}")
         for u in rep["uavs"]:
             print(f"  UAV {u['uav']}: delay {u['launch_delay_min']:.3f}  flight {u['flight_min']:.4f}  "
                   f"time {u['time_min']:.4f}  rows {u['rows']}")

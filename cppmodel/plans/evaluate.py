@@ -46,6 +46,10 @@ def evaluate(inst: Instance, data: dict, *, operators: int | None = None, tolera
     if isinstance(named, str) and named != inst.name:
         raise InputError(f"{inst.path}: this is instance {inst.name!r}, and the plan is of instance {named!r}; "
                          "evaluate a plan on its own instance file.")
+    if not data["uavs"]:  # solve's plan without routes (read_plan lets only those through)
+        return {"instance": inst.name, "operators": o, "makespan_min": None, "valid": False,
+                "problems": [f"its status is {data.get('status')!r}: it has no routes to evaluate"],
+                "notes": [], "targets": [], "uavs": []}
     inst = inst.with_fleet(operators=o)
     to_local = inst.projector.to_local if inst.projector is not None else (lambda pts: pts)
     rows, notes = _rows(inst, data, to_local)

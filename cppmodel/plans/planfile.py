@@ -35,6 +35,8 @@ def read_plan(path: str | Path) -> dict:
     except (json.JSONDecodeError, UnicodeDecodeError) as exc:
         raise InputError(f"{path}: not valid JSON ({exc}).") from None
     uavs = data.get("uavs") if isinstance(data, dict) else None
+    if uavs == [] and data.get("status") in ("infeasible", "no_solution"):
+        return data  # solve's plan without routes: exports and evaluate refuse it by its status (exit 1)
     if not isinstance(uavs, list) or not uavs:
         raise InputError(f"{path}: key 'uavs' must be a non-empty list of {{\"route\": [[x, y], ...]}}.")
     for i, u in enumerate(uavs):

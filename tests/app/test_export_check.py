@@ -210,3 +210,23 @@ def test_a_metric_plan_remembers_the_origin_its_missions_were_put_at(tmp_path):
     assert first and {p.name: p.read_text() for p in again.glob("*.waypoints")} == first
     plain, _ = cli_json("solve", INSTANCES / "hongxiu.toml")
     assert "origin_lonlat" not in plain
+
+
+def test_a_plan_without_routes_is_refused_by_its_status(tmp_path):
+    """A plan solve wrote without routes (no_solution: exact above its row limit) is refused by export
+    and evaluate for what it is, exit 1, as the README's exit table says; before, its empty route
+    list was taken for a malformed file (exit 2), and evaluate raised a traceback."""
+    jing = INSTANCES / "jinghong.toml"
+    cfg = tmp_path / "small.toml"
+    cfg.write_text("[exact]\nmax_rows = 4\n")
+    d, proc = cli_json("solve", jing, "--method", "exact", "--config", cfg)
+    assert proc.returncode == 1 and d["status"] == "no_solution" and d["uavs"] == []
+    path = tmp_path / "plan.json"
+    path.write_text(json.dumps(d))
+    out = tmp_path / "out"
+    proc = cli("export", path, "--format", "qgc", "--out", out, "--origin", "114,10")
+    assert proc.returncode == 1 and "cannot become a mission: its status is 'no_solution'" in proc.stderr
+    assert "Traceback" not in proc.stderr and (not out.exists() or list(out.iterdir()) == [])
+    proc = cli("evaluate", jing, path)
+    assert proc.returncode == 1 and "NOT VALID" in proc.stdout and "no routes to evaluate" in proc.stdout
+    assert "Traceback" not in proc.stderr
