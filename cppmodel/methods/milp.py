@@ -272,9 +272,15 @@ def solve_milp(graph: Graph, solver: SolverConfig, *, instance: str = "", model:
         stats["own_model_status"], status = status, "feasible"
         notes.append("a model file of your own: the solver's status and bound are its model's (stats), and the "
                      "plan is timed and bounded for eqs 3-9")
+    if own and status == "infeasible":  # the edit's infeasibility, not the instance's: no plan found
+        stats["own_model_status"] = status
     common = dict(instance=instance, method=method, bound_min=bound, solve_seconds=res.seconds,
                   solver=solver.name, stats=stats)
     message = "; ".join([res.message] + notes)
+    if own and status == "infeasible":
+        return no_plan(status="no_solution", message="; ".join(
+            ["your model file is infeasible on this instance (stats.own_model_status), which says nothing of "
+             "eqs 3-9 (a shipped model or --method exact solves them): check your edits"] + notes), **common)
     if res.status == "no_solution" and not res.failed and seqs0 is not None:  # stopped, and the model holds it
         return make_plan(graph, seqs0, status="feasible", message=f"{res.message}: the solver found no incumbent, "
                          f"so the plan is the warm start's ({source})" + "".join(f"; {n}" for n in notes), **common)

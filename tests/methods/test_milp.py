@@ -395,6 +395,27 @@ def test_a_model_of_your_own_is_judged_for_eqs_3_9(tmp_path):
     assert copy.status == "optimal" and copy.makespan_min == pytest.approx(best) and copy.gap == 0
 
 
+def test_a_model_of_your_own_that_is_infeasible_says_so_and_not_that_the_instance_is(tmp_path):
+    """An edit that allows no UAV (eq 9 as m <= 0): the solver says infeasible; the plan is no_solution
+    with that status in stats.own_model_status and a message naming the edit, not 'infeasible', which
+    would say the instance has no plan (exact finds one)."""
+    from conftest import ROOT
+    from cppmodel import pipeline
+    from cppmodel.area.reader import load_instance
+    from cppmodel.config import Config
+
+    inst = load_instance(ROOT / "instances" / "hongxiu.toml")
+    text = (ROOT / "models" / "coverage_rows.py").read_text()
+    edited = text.replace("rule=lambda m: m.m <= m.M", "rule=lambda m: m.m <= 0")
+    assert edited != text
+    path = tmp_path / "zero_uav.py"
+    path.write_text(edited)
+    plan = pipeline.run(inst, "milp", Config(sections={"milp": {"model": str(path)}})).plan
+    assert plan.status == "no_solution" and plan.stats["own_model_status"] == "infeasible"
+    assert plan.message.startswith("your model file is infeasible on this instance") and not plan.has_routes
+    assert pipeline.run(inst, "exact").plan.status == "optimal"
+
+
 @pytest.mark.parametrize("edit, phrase", [
     ("\nmodel.del_component(model.makespan)\n", "0 active objectives"),
     ("\nmodel.second = pyo.Objective(expr=model.T)\n", "2 active objectives"),
