@@ -230,16 +230,17 @@ def in_sorties(plan: Plan, graph: Graph, prio=None, counted: tuple[float, str] |
     ``graph`` (:func:`cppmodel.bounds.lower_bound`) when the caller has it already.
     """
     from cppmodel.plans.plan import make_plan
-    from cppmodel.routing.sorties import cut_sorties, hand_over
+    from cppmodel.routing.sorties import NoTaker, cut_sorties, hand_over
 
-    handed = hand_over(graph, plan.sequences(), prio)
-    if handed is None:
+    try:
+        seqs, moved = hand_over(graph, plan.sequences(), prio)
+    except NoTaker as stuck:
         return no_plan(instance=plan.instance, method=plan.method, status="no_solution",
                        solve_seconds=plan.solve_seconds, solver=plan.solver, stats=plan.stats,
-                       message="a target row that its owner cannot fly within max_flight_time_min = "
-                               f"{graph.max_flight_time_min:g} has no other UAV that can and has room for its "
-                               "targets (max_targets_per_uav)")
-    seqs, moved = handed
+                       message=f"{plan.method}: target row {stuck.row}, which its owner in this method's plan cannot "
+                               f"fly within max_flight_time_min = {graph.max_flight_time_min:g}, has no other UAV "
+                               "that can and has room for its targets (max_targets_per_uav); --method fast or "
+                               "priority-exact plans the battery with the targets")
     stats, status = dict(plan.stats), plan.status
     if moved:
         stats["handed_over_rows"], status = moved, "feasible"

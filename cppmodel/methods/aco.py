@@ -36,7 +36,7 @@ from cppmodel.plans.plan import Plan, make_plan, no_plan
 from cppmodel.budget import Budget, Clock
 from cppmodel.methods.base import Method, Problem, param
 from cppmodel.routing.codes import decode
-from cppmodel.routing.heads import feasible_owners, head_arrays, heads_of
+from cppmodel.routing.heads import TooManyOwners, feasible_owners, head_arrays, heads_of
 from cppmodel.routing.split import best_split, limit_message, piece_costs, split_makespans, wall_note
 
 
@@ -153,7 +153,11 @@ def solve_aco(graph: Graph, *, instance: str = "", prio: PriorityRows | None = N
     method = "aco"
     rng = np.random.default_rng(seed)
     R, M, p = graph.n_rows, graph.uavs, params
-    owners = feasible_owners(prio, M)
+    try:
+        owners = feasible_owners(prio, M)
+    except TooManyOwners as many:
+        return no_plan(instance=instance, method=method, status="no_solution", solver="aco",
+                       message=many.sentence("aco"), solve_seconds=time.perf_counter() - t0, stats={"seed": seed})
     if len(owners) == 0:
         return no_plan(instance=instance, method=method, status="no_solution", solver="aco",
                        message=f"aco: {sum(prio.counts)} targets cannot be shared among {M} UAVs "

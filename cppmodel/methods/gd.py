@@ -38,7 +38,7 @@ from cppmodel.plans.plan import Plan, make_plan, no_plan
 from cppmodel.budget import Budget, Clock
 from cppmodel.methods.base import Method, Problem, param
 from cppmodel.routing.codes import TOL, Key, RouteTimer, better, decode
-from cppmodel.routing.heads import feasible_owners
+from cppmodel.routing.heads import TooManyOwners, feasible_owners
 from cppmodel.routing.split import limit_message, wall_note
 
 Routes = list[list[int]]
@@ -243,7 +243,11 @@ def solve_gd(graph: Graph, *, instance: str = "", prio: PriorityRows | None = No
     """
     t0 = time.perf_counter()
     clock = clock or Budget(params.time_limit_s).start()
-    search = _Search(graph, prio, np.random.default_rng(seed))
+    try:
+        search = _Search(graph, prio, np.random.default_rng(seed))
+    except TooManyOwners as many:
+        return no_plan(instance=instance, method="gd", status="no_solution", message=many.sentence("gd"),
+                       solve_seconds=time.perf_counter() - t0, solver="gd", stats={"seed": seed})
     best, restarts = None, 0
     for restart in range(clock.iterations(params.restarts)):
         if restart and clock.expired():

@@ -197,16 +197,19 @@ def _plan(graph: Graph, prio: PriorityRows | None, blocks, max_rows: int, t0: fl
         why = "no decomposition exists"
         over = [(r, n) for r, n in zip(prio.rows, prio.counts) if prio.max_per_uav is not None
                 and n > prio.max_per_uav] if prio is not None else []
+        status = "no_solution"  # this method's regions found none; another method may
         if over:
             why = (f"row {over[0][0]} holds {over[0][1]} targets, more than priority.max_targets_per_uav = "
-                   f"{prio.max_per_uav}, so no UAV may own it; raise the cap or cluster the targets.")
+                   f"{prio.max_per_uav}, so no UAV may own it; raise the cap.")
+            status = "infeasible"
         elif prio is not None and prio.max_per_uav is not None:
-            why = (f"no decomposition into {graph.uavs} regions gives each UAV at most {prio.max_per_uav} targets"
-                   f"{' and keeps the flight-time limit' if graph.max_flight_time_min else ''}; "
-                   f"add UAVs (--uavs) or cluster the targets (raise priority.max_targets_per_uav).")
+            why = (f"priority: no decomposition into {graph.uavs} regions of consecutive rows gives each UAV at "
+                   f"most {prio.max_per_uav} targets{' and keeps the flight-time limit' if graph.max_flight_time_min else ''}"
+                   "; the targets can be shared otherwise: --method fast plans without regions.")
         elif graph.max_flight_time_min is not None:
-            why = f"no decomposition keeps every UAV within max_flight_time_min = {graph.max_flight_time_min:g}"
-        return no_plan(instance=instance, method="priority", status="infeasible", message=why,
+            why = (f"priority: no decomposition keeps every UAV within max_flight_time_min = "
+                   f"{graph.max_flight_time_min:g}; --method fast plans without regions.")
+        return no_plan(instance=instance, method="priority", status=status, message=why,
                        solve_seconds=time.perf_counter() - t0, solver=solver, stats=stats)
     small = graph.n_rows <= max_rows
     hks: dict[int, HeldKarp | None] = {}

@@ -57,6 +57,44 @@ def _seg_dist(p, a, b) -> tuple[float, float]:
     return float(np.linalg.norm(p - (a + s * ab))), s
 
 
+def unshareable(prio: PriorityRows | None, uavs: int) -> str | None:
+    """The sentence saying why no plan can fly the targets first within ``max_per_uav``, or None.
+
+    A target row goes whole to one owner, so the rows' target counts must pack into ``uavs``
+    owners of at most ``max_per_uav`` each (bin packing over a few rows: a search, rows by
+    decreasing count, owners of equal load tried once). That is the instance's property, the
+    same for every method, so it is said before any method runs.
+    """
+    cap = None if prio is None else prio.max_per_uav
+    if cap is None or not prio.rows:
+        return None
+    counts = sorted(prio.counts, reverse=True)
+    if counts[0] > cap:
+        row = prio.rows[prio.counts.index(counts[0])]
+        return (f"row {row} holds {counts[0]} targets, more than priority.max_targets_per_uav = {cap}, and a target "
+                "row is flown whole by one UAV: raise the cap (more UAVs cannot help).")
+    load = [0] * uavs
+
+    def fits(i: int) -> bool:
+        if i == len(counts):
+            return True
+        tried = set()
+        for k in range(uavs):
+            if load[k] + counts[i] <= cap and load[k] not in tried:
+                tried.add(load[k])
+                load[k] += counts[i]
+                if fits(i + 1):
+                    return True
+                load[k] -= counts[i]
+        return False
+
+    if sum(counts) <= cap * uavs and fits(0):
+        return None
+    return (f"the {len(counts)} target rows hold {sum(counts)} targets ({', '.join(map(str, counts))} a row), which "
+            f"{uavs} UAVs of at most priority.max_targets_per_uav = {cap} each cannot share (a target row is flown "
+            "whole by one UAV): add UAVs or raise the cap.")
+
+
 def search_row(target: Target, rows: tuple[Row, ...], rule: str) -> tuple[int, bool]:
     """The target's search row and whether it is entered at its ``end`` (flown reversed)."""
     if rule == "paper":

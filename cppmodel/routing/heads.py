@@ -10,16 +10,30 @@ from typing import Any, Sequence
 
 import numpy as np
 
-from cppmodel.errors import InputError
 from cppmodel.graph import Graph
 
 
-def feasible_owners(prio: Any, uavs: int, limit: int = 100_000) -> np.ndarray:
-    """Every owner assignment of the target rows (F, v) that keeps ``max_per_uav``."""
+OWNER_LIMIT = 100_000  # owner assignments a method that enumerates them (aco, gd) lists at most
+
+
+class TooManyOwners(Exception):
+    """More owner assignments than :func:`feasible_owners` lists; ``sentence`` says so for ``method``."""
+
+    def __init__(self, rows: int, uavs: int, limit: int) -> None:
+        super().__init__(rows, uavs, limit)
+        self.rows, self.uavs, self.limit = rows, uavs, limit
+
+    def sentence(self, method: str) -> str:
+        return (f"{method}: {self.rows} target rows over {self.uavs} UAVs give {self.uavs ** self.rows:,} owner "
+                f"assignments, more than the {self.limit:,} it lists; --method fast or priority plans them.")
+
+
+def feasible_owners(prio: Any, uavs: int, limit: int = OWNER_LIMIT) -> np.ndarray:
+    """Every owner assignment of the target rows (F, v) that keeps ``max_per_uav``; raises
+    :class:`TooManyOwners` above ``limit`` assignments (before listing them)."""
     v = len(prio.rows) if prio is not None else 0
     if uavs ** v > limit:
-        raise InputError(f"{v} target rows over {uavs} UAVs give more than {limit} owner "
-                         "assignments; cluster the targets.")
+        raise TooManyOwners(v, uavs, limit)
     if v == 0:
         return np.zeros((1, 0), dtype=int)
     combos = np.array(list(itertools.product(range(uavs), repeat=v)), dtype=int)

@@ -163,7 +163,15 @@ def sortie_flights(graph: Graph, room) -> np.ndarray:
     return np.clip(room[:, None] - np.arange(n)[None, :] * (lim + swap), 0.0, lim)
 
 
-def hand_over(graph: Graph, seqs: list[Seq], prio=None) -> tuple[list[Seq], list[int]] | None:
+class NoTaker(Exception):
+    """A row its UAV cannot fly in one sortie, and no UAV that can has room for it (``row``: 0-based)."""
+
+    def __init__(self, row: int) -> None:
+        super().__init__(row)
+        self.row = row
+
+
+def hand_over(graph: Graph, seqs: list[Seq], prio=None) -> tuple[list[Seq], list[int]]:
     """Each UAV's rows with the rows it alone cannot fly in one sortie flipped or handed to one that can.
 
     A plan made without the flight limit may give a slow UAV a row that only a faster one
@@ -173,7 +181,8 @@ def hand_over(graph: Graph, seqs: list[Seq], prio=None) -> tuple[list[Seq], list
     targets in priority order, within ``max_per_uav``. (Flying it the other way never
     helps: in a uniform wind a closed flight takes as long either way round, its time being
     an even function of each leg plus a term linear in the legs, which add up to zero.)
-    Returns the sequences and the rows handed over, or None when some row has no taker.
+    Returns the sequences and the rows handed over; raises :class:`NoTaker` when some row has
+    no taker (a target row whose able UAVs' target loads are full).
     """
     lim = graph.max_flight_time_min
     rank = {r: i for i, r in enumerate(prio.rows)} if prio is not None else {}
@@ -193,7 +202,7 @@ def hand_over(graph: Graph, seqs: list[Seq], prio=None) -> tuple[list[Seq], list
             if r in rank and prio.max_per_uav is not None:
                 ways = [(j, w) for j, w in ways if load(j) + prio.counts[rank[r]] <= prio.max_per_uav]
             if not ways:
-                return None
+                raise NoTaker(r)
             j, w = min(ways, key=lambda jw: (graph.delay(jw[0] + 1) + graph.flight(jw[0], out[jw[0]]), jw[0]))
             del out[k][at]
             if r in rank:  # among j's target rows, by priority

@@ -60,12 +60,11 @@ def natural_owners(graph: Graph, prio: PriorityRows, routes: Sequence[Sequence[i
 
 def _any_owners(prio: PriorityRows, uavs: int) -> list[int] | None:
     """Some owner assignment within the cap when the repair found none (None: there is none)."""
-    from cppmodel.errors import InputError
-    from cppmodel.routing.heads import feasible_owners
+    from cppmodel.routing.heads import TooManyOwners, feasible_owners
 
     try:
         found = feasible_owners(prio, uavs)
-    except InputError:
+    except TooManyOwners:
         return None  # too many to enumerate, and first fit failed
     return [int(k) for k in found[0]] if len(found) else None
 

@@ -219,3 +219,57 @@ def test_decomposition_max_rows_is_bounded():
         DecompositionParams(max_rows=1000)
     with pytest.raises(ValueError, match="max_rows"):
         DecompositionParams(max_rows=-5)
+
+
+def test_unshareable_agrees_with_every_owner_assignment():
+    """Whether the target rows' counts pack into the UAVs within the cap: the search of
+    plans.targets.unshareable against listing every owner assignment, on 400 random cases."""
+    from cppmodel.plans.targets import unshareable
+    from cppmodel.routing.heads import feasible_owners
+
+    rng = np.random.default_rng(5)
+    said = 0
+    for _ in range(400):
+        v, uavs, cap = int(rng.integers(1, 6)), int(rng.integers(1, 5)), int(rng.integers(1, 5))
+        prio = PriorityRows(tuple(range(v)), (False,) * v, tuple(int(c) for c in rng.integers(1, 4, v)), cap)
+        none = len(feasible_owners(prio, uavs)) == 0
+        why = unshareable(prio, uavs)
+        assert (why is not None) == none, (prio, uavs)
+        said += why is not None
+        if why is not None and max(prio.counts) > cap:
+            assert "raise the cap (more UAVs cannot help)" in why
+    assert 50 < said < 350
+    assert unshareable(PriorityRows((0,), (False,), (9,), None), 1) is None
+
+
+def test_targets_that_no_fleet_can_share_get_one_answer_from_every_method(tmp_path):
+    """Three target rows of one target each, two UAVs, at most one target per UAV: every method that
+    flies targets first says infeasible with the same sentence, before any work (the decomposition had
+    said infeasible and the heuristics no_solution, with advice that could not help)."""
+    cfg = tmp_path / "one.toml"
+    cfg.write_text("[priority]\nmax_targets_per_uav = 1\n")
+    from cppmodel.pipeline import load_config
+
+    inst = load_instance(INSTANCES / "hongxiu.toml").with_fleet(2, 1)
+    got = {m: run(inst, m, load_config(cfg)).plan for m in
+           ("priority", "priority-exact", "fast", "auto", "aco-priority", "gd-priority", "milp-priority")}
+    assert {p.status for p in got.values()} == {"infeasible"}
+    assert len({p.message for p in got.values()}) == 1
+    assert "3 targets (1, 1, 1 a row)" in got["fast"].message and "add UAVs or raise the cap" in got["fast"].message
+
+
+def test_too_many_owner_assignments_is_no_plan_of_that_method_not_bad_input():
+    """gd and aco list every owner assignment: above their limit they find no plan (exit 1, the limit
+    and the methods that plan it named), where they had refused the instance as bad input (exit 2)."""
+    from conftest import cli
+
+    from cppmodel.routing.heads import OWNER_LIMIT
+
+    inst = load_instance(INSTANCES / "hongxiu.toml")
+    v = len(priority_rows(inst, generate_rows(inst).rows, inst.target_rule, 3).rows)
+    uavs = next(m for m in range(2, 60) if m ** v > OWNER_LIMIT)
+    for method in ("gd-priority", "aco-priority"):
+        plan = run(inst.with_fleet(uavs, 2), method).plan
+        assert plan.status == "no_solution" and f"more than the {OWNER_LIMIT:,} it lists" in plan.message
+    proc = cli("solve", INSTANCES / "hongxiu.toml", "--method", "gd-priority", "--uavs", str(uavs))
+    assert proc.returncode == 1 and "owner assignments" in proc.stdout and "Traceback" not in proc.stderr

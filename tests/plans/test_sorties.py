@@ -646,7 +646,7 @@ def test_hand_over_flips_or_hands_rows_and_keeps_targets_first():
     keeps its entry end, goes among its new owner's targets by priority, and only to a UAV with room
     under max_per_uav. A row's out and back takes as long either way round, even in wind."""
     from cppmodel.plans.targets import PriorityRows
-    from cppmodel.routing.sorties import hand_over
+    from cppmodel.routing.sorties import NoTaker, hand_over
 
     g = graph_of(rows_instance(MIXED_ROWS, uavs=3, operators=3, speed=[15.0, 9.0, 15.0], max_flight=4.751976589676252))
     g = replace(g, battery_swap_min=2.0)
@@ -662,8 +662,9 @@ def test_hand_over_flips_or_hands_rows_and_keeps_targets_first():
     prio = PriorityRows((0, r), (False, True), (1, 1), 1)
     seqs, moved = hand_over(g, [[(0, False)], [(r, True)], []], prio)
     assert moved == [r] and seqs[0] == [(0, False)] and seqs[2] == [(r, True)]  # UAV 1 has no room left
-    assert hand_over(g, [[(0, False)], [(r, True)], [(3, False)]],
-                     PriorityRows((0, 3, r), (False, False, True), (1, 1, 1), 1)) is None
+    with pytest.raises(NoTaker) as stuck:
+        hand_over(g, [[(0, False)], [(r, True)], [(3, False)]], PriorityRows((0, 3, r), (False, False, True), (1, 1, 1), 1))
+    assert stuck.value.row == r
 
 
 def test_infeasible_targets_are_named_not_the_battery():
