@@ -203,10 +203,11 @@ def with_proven_bound(plan: Plan, problem: Problem, cfg: Config) -> Plan:
     across the rows), O(R log R). ``stats["bound_from"]`` names the source. The status
     stays ``feasible``.
 
-    A MILP plan keeps its solver's bound where that is better (``bound_from`` is then
-    ``solver``); otherwise the solver's own is kept as ``stats["solver_bound_min"]`` (the
-    formulation's strength, which ``benchmarks/bench_models.py`` reports), so the plans
-    of every solver follow one rule, whether the solver reports a bound or not.
+    A MILP plan keeps its solver's bound where that proves more (``bound_from`` is then
+    ``solver``); otherwise, equal ones too, the solver's own is kept as
+    ``stats["solver_bound_min"]`` (the formulation's strength, which
+    ``benchmarks/bench_models.py`` reports), so the plans of every solver follow one rule,
+    whether the solver reports a bound or not, and a proven optimum is ``exact``'s for all.
     """
     from cppmodel.methods.exact import dp_graph, solve_exact, too_big
 
@@ -220,8 +221,8 @@ def with_proven_bound(plan: Plan, problem: Problem, cfg: Config) -> Plan:
         if best.has_routes:
             found = best.makespan_min, best.method + (" with sorties" if best.stats.get("planned_sorties") else "")
     bound, name = found or lower_bound(problem.graph, problem.prio, cfg.limits.flyable_sets)
-    if plan.bound_min is not None:  # a solver's bound
-        if plan.bound_min >= bound:
+    if plan.bound_min is not None:  # a solver's bound: it stands where it proves more (beyond rounding)
+        if plan.bound_min > bound * (1 + 1e-9):
             return plan.with_(stats={**plan.stats, "bound_from": "solver"})
         plan = plan.with_(stats={**plan.stats, "solver_bound_min": plan.bound_min})
     if plan.makespan_min < bound <= plan.makespan_min * (1 + 1e-9):

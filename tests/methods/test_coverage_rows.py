@@ -228,7 +228,8 @@ def test_a_model_file_of_your_own_runs_without_sym_batch(tmp_path):
     g, rows = tiny_graph(12, 4, 2, 2)
     path = edited_rows_model(tmp_path)
     kept = solve_milp(g, SOLVER, model=str(path), symmetry=True)
-    assert kept.status == "infeasible" and kept.stats["sym_batch"] == "active"
+    assert kept.status == "no_solution" and kept.stats["own_model_status"] == "infeasible"
+    assert kept.stats["sym_batch"] == "active"
     lines = []
     plan = solve_milp(g, SOLVER, model=str(path), say=lines.append)
     assert plan.stats["own_model_status"] == "optimal" and plan.stats["sym_batch"] == "deactivated"

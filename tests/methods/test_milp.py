@@ -133,7 +133,8 @@ def test_edited_model_file_is_what_milp_solves(tmp_path):
     path = tmp_path / "edited.py"
     path.write_text(edited)
     g = graph_of(load_instance(DATA / "tiny_rows3.toml"))
-    assert solve_milp(g, CFG, model=str(path)).status == "infeasible"
+    plan = solve_milp(g, CFG, model=str(path))  # the edit's infeasibility: no plan, not an infeasible instance
+    assert plan.status == "no_solution" and plan.stats["own_model_status"] == "infeasible"
     assert solve_milp(g, CFG, model=str(ROOT / "models" / "coverage.py")).status == "optimal"
 
 
@@ -352,17 +353,26 @@ def test_a_model_too_big_to_build_within_the_limit_is_not_built():
     assert _time.perf_counter() - t0 < 5
 
 
-def test_a_proven_milp_keeps_its_solver_bound():
-    """Solved to optimality, the MILP plan's bound is the solver's own (bound_from 'solver'), equal to
-    the DP's optimum; the DP is only the bound where it proves more than the solver did."""
+def test_a_proven_milp_is_bounded_as_every_solver_is():
+    """Solved to optimality, the MILP plan's bound is the DP's optimum (bound_from 'exact'), the solver's
+    own kept in stats.solver_bound_min, whether the solver's bound lies a hair below the optimum (HiGHS)
+    or at it (glpk had 'solver' and no solver_bound_min); the solver's stands only where it proves more."""
+    from dataclasses import replace as _replace
+
     from cppmodel.config import Config
-    from cppmodel.pipeline import run
+    from cppmodel.methods.base import Problem
+    from cppmodel.pipeline import run, with_proven_bound
 
     inst = load_instance(DATA / "tiny_rows3.toml")
+    best = solve_exact(graph_of(inst)).makespan_min
     plan = run(inst, "milp", Config()).plan
-    assert plan.status == "optimal" and plan.stats["bound_from"] == "solver"
-    assert "solver_bound_min" not in plan.stats
-    assert plan.bound_min == pytest.approx(solve_exact(graph_of(inst)).makespan_min, rel=1e-5)
+    assert plan.status == "optimal" and plan.stats["bound_from"] == "exact"
+    assert plan.stats["solver_bound_min"] == pytest.approx(best, rel=1e-5) and plan.bound_min == pytest.approx(best)
+    problem = Problem(inst.name, graph_of(inst), None, Config().solver)
+    for said, source in ((best, "exact"), (best * (1 + 1e-12), "exact"), (best * 1.01, "solver")):
+        got = with_proven_bound(_replace(plan, bound_min=said, stats={}), problem, Config())
+        assert got.stats["bound_from"] == source
+        assert got.bound_min == pytest.approx(best if source == "exact" else said, rel=1e-9)
 
 
 def test_a_model_of_your_own_is_judged_for_eqs_3_9(tmp_path):
