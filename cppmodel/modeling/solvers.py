@@ -250,15 +250,19 @@ def _solve_legacy(m, cfg: SolverConfig, warm_start: bool = False) -> SolveResult
     from pyomo.common.tempfiles import TempfileManager
 
     ours = TempfileManager.push()  # the solve's own contexts open above it; a timeout leaves them open
+    said: list[str] = []
     try:
-        results = opt.solve(m, load_solutions=False, tee=cfg.tee, options=options, **extra)
+        with _pyomo_errors_into(said):
+            results = opt.solve(m, load_solutions=False, tee=cfg.tee, options=options, **extra)
     except subprocess.TimeoutExpired:  # cbc's root LP does not look at its -sec
         return SolveResult("no_solution", None, None, None, time.perf_counter() - t0, None,
                            f"solver '{cfg.name}' ran past the time limit ({cfg.time_limit_s:.3g} s left for it) "
                            "and was stopped (no incumbent)")
     except Exception as exc:  # noqa: BLE001
+        log = next((" ".join(text.split("Solver log:", 1)[1].split())[:300] for text in said if "Solver log:" in text),
+                   "")
         return SolveResult("no_solution", None, None, None, time.perf_counter() - t0, None,
-                           f"solver '{cfg.name}' failed: {exc}", failed=True)
+                           f"solver '{cfg.name}' failed: {exc}" + (f" (it said: {log})" if log else ""), failed=True)
     finally:
         _close_temp_files(ours)
     res = _legacy_result(m, results, time.perf_counter() - t0, warm)
@@ -267,6 +271,29 @@ def _solve_legacy(m, cfg: SolverConfig, warm_start: bool = False) -> SolveResult
                       f"so the {cfg.time_limit_s:g} s limit was not passed on (give the solver's own in "
                       "[solver.options])")
     return res
+
+
+@contextlib.contextmanager
+def _pyomo_errors_into(said: list[str]):
+    """Pyomo's log records while a solver program runs go into ``said``, not onto stderr: a failing
+    program's complaint ("Solver log: Invalid option ...") then joins the plan's one message."""
+    class Into(logging.Handler):
+        def emit(self, record: logging.LogRecord) -> None:
+            said.append(record.getMessage())
+
+    log = logging.getLogger("pyomo")
+    streams = [h for h in log.handlers if isinstance(h, logging.StreamHandler)]
+    levels = [h.level for h in streams]
+    into = Into(logging.WARNING)
+    log.addHandler(into)
+    for h in streams:
+        h.setLevel(logging.CRITICAL + 1)
+    try:
+        yield
+    finally:
+        log.removeHandler(into)
+        for h, level in zip(streams, levels):
+            h.setLevel(level)
 
 
 def _close_temp_files(ours) -> None:

@@ -66,13 +66,16 @@ def test_solver_settings_that_no_solver_takes_are_refused(tmp_path, text, key):
 
 @pytest.mark.skipif(shutil.which("glpsol") is None, reason="glpk is not installed")
 def test_solver_errors_do_not_spoil_the_json(tmp_path):
-    """Pyomo logs a failing solver's errors to stdout: they go to stderr, so --json stays one object."""
+    """Pyomo logs a failing solver's errors: they join the plan's one message (glpk's own complaint
+    about the option), so --json stays one object and stderr carries no raw Pyomo lines."""
     from conftest import cli_json
 
     cfg = tmp_path / "c.toml"
     cfg.write_text('[solver]\nname = "glpk"\n[solver.options]\nnonsense = 1\n')
     d, proc = cli_json("solve", DATA / "tiny_rows3.toml", "--method", "milp", "--config", cfg)
     assert d["status"] == "no_solution" and proc.returncode == 1
+    assert "solver 'glpk' failed" in d["message"] and "nonsense" in d["message"]
+    assert "ERROR:" not in proc.stderr and "Solver log" not in proc.stderr
 
 
 @pytest.mark.parametrize("name", SOLVERS)
