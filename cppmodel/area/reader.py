@@ -65,6 +65,7 @@ def parse_instance(data: dict, path: str = "<instance>") -> Instance:
         raise t.fail("local_crs", "needs crs: it names the metric CRS to plan in for coordinates given in crs")
     if crs is not None:
         inst = _project(inst, local_crs)
+    _launch_near(inst, t)
     if polygon is not None:
         from cppmodel.area.geometry import validate_area
 
@@ -238,13 +239,34 @@ def _wind(t: Table, fleet: Fleet) -> Wind | None:
     return Wind(speed, from_deg)
 
 
+MAX_LAUNCH_KM = 1_000  # a launch point farther from the area is a slip (a sign, lon and lat swapped)
+
+
+def _launch_near(inst: Instance, t: Table) -> None:
+    """Refuse a launch point more than ``MAX_LAUNCH_KM`` from the area (or the rows), in ground metres."""
+    import math
+
+    from shapely.geometry import MultiPoint, Point, Polygon
+
+    if inst.polygon is not None:
+        near = Polygon(inst.polygon)
+    else:
+        near = MultiPoint([p for r in inst.rows or () for p in (r.start, r.end)])
+    far = near.distance(Point(inst.launch)) if not near.is_empty else 0.0
+    if math.isfinite(far) and far > MAX_LAUNCH_KM * 1000.0:
+        raise t.fail("launch", f"is {far / 1000.0:,.0f} km from the {'area' if inst.polygon is not None else 'rows'}; "
+                               f"a launch point more than {MAX_LAUNCH_KM:,} km away is taken for a slip (check the "
+                               f"order and signs of its coordinates{', lon then lat' if inst.crs else ''})")
+
+
 def _project(inst: Instance, local_crs: str | None) -> Instance:
     """Every coordinate of a ``crs`` instance in its local metric frame, with the projector."""
     from cppmodel.area.crs import Projector
 
-    pts = list(inst.polygon or ()) + [inst.launch]
+    pts = list(inst.polygon or ())  # the frame is the area's: a launch point far off neither moves nor bends it
     if inst.rows:
         pts += [p for row in inst.rows for p in (row.start, row.end)]
+    pts = pts or [inst.launch]
     try:
         projector = Projector.for_points(inst.crs, pts, local_crs=local_crs)
     except InputError as exc:

@@ -113,3 +113,28 @@ def test_rows_json_in_lonlat():
     assert 50 < d["spacing_m"] <= 96.0 + 1e-9  # eq 2: d_l <= L (1 - c) = 96 m
     for row in d["rows"]:
         assert 114.47 < row["start"][0] < 114.49 and 10.36 < row["start"][1] < 10.38
+
+
+def test_the_frame_is_the_areas_and_a_launch_point_far_off_is_refused(tmp_path):
+    """The planning frame is centred on the area alone: a launch point 50 km off changes neither the
+    frame nor the rows (it had moved the centre and so bent the area: other rows); one 2,300 km off,
+    a sign slip, is refused in one sentence naming the key (it had given an 'optimal' 6,124 min plan)."""
+    from cppmodel.area.geometry import generate_rows
+    from cppmodel.area.reader import load_instance
+
+    text = CAY.read_text()
+    base = load_instance(CAY)
+    rows = generate_rows(base).rows
+    for launch, ok in (("[114.9, 10.37]", True), ("[114.48, -10.37]", False)):
+        path = tmp_path / "moved.toml"
+        path.write_text("\n".join(f"launch = {launch}" if line.startswith("launch =") else line
+                                  for line in text.splitlines()) + "\n")
+        if ok:
+            moved = load_instance(path)
+            assert moved.projector.local_crs == base.projector.local_crs
+            assert generate_rows(moved).rows == rows
+            continue
+        proc = subprocess.run([sys.executable, "-m", "cppmodel.app.cli", "solve", str(path)],
+                              capture_output=True, text=True, cwd=ROOT)
+        assert proc.returncode == 2 and "key 'launch' is 2,293 km from the area" in proc.stderr
+        assert "Traceback" not in proc.stderr and proc.stderr.count("\n") == 1

@@ -112,7 +112,9 @@ def test_projected_file_is_planned_on_the_ground(tmp_path):
     launch = list(to_utm.transform(*BASE["launch"]))
     inst = parse_instance(dict(BASE, launch=launch, area={"file": "utm.gpkg"}), str(tmp_path / "i.toml"))
     assert inst.crs == "EPSG:32650" and inst.projector.local_crs.startswith("+proj=aeqd")
-    same_rows(generate_rows(inst).rows, inline_rows(), tol=0.05)  # straight edges in UTM vs lon/lat: cm
+    ours, inline = (sorted(rows, key=lambda r: (round(r.start[1], 1), round(r.start[0], 1)))
+                    for rows in (generate_rows(inst).rows, inline_rows()))
+    same_rows(ours, inline, tol=0.05)  # straight edges in UTM vs lon/lat: cm (the cells' order may differ)
 
 
 def test_instance_crs_converts_the_file(tmp_path):
