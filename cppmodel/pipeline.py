@@ -90,7 +90,8 @@ def run(inst: Instance, method: str, cfg: Config | None = None, *, seed: int = 0
     sorties = graph.multi_sortie
     solve_graph = replace(graph, max_flight_time_min=None) if sorties else graph
     problem = Problem(inst.name, solve_graph, prio if m.targets != "ignore" else None, cfg.solver, progress,
-                      lambda name: registry.params_for(registry.get(name), cfg), graph if sorties else None)
+                      lambda name: registry.params_for(registry.get(name), cfg), graph if sorties else None,
+                      inst.path)
     why = unflyable_row(graph) or (unshareable(problem.prio, graph.uavs) if m.targets != "ignore" else None)
     if why:  # the same answer from every method, before any work
         plan = no_plan(instance=inst.name, method=method, status="infeasible", message=why)

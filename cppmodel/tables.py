@@ -41,6 +41,13 @@ def read_toml(path: str | Path, what: str = "instance") -> dict:
         raise InputError(f"{path}: not valid TOML ({exc}).") from None
 
 
+
+def _shown(v) -> str:
+    """A value as the file wrote it: TOML's ``true``/``false`` for booleans, else Python's repr."""
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    return repr(v)
+
 class Table:
     """Typed, checked access to one table of a file.
 
@@ -117,7 +124,7 @@ class Table:
     def check_number(self, v: Any, key: str, *, lo: float | None = None, hi: float | None = None,
                      lo_open: bool = False, hi_open: bool = False) -> float:
         if isinstance(v, bool) or not isinstance(v, (int, float)):
-            raise self.fail(key, f"must be a number, got {v!r}")
+            raise self.fail(key, f"must be a number, got {_shown(v)}")
         v = float(v)
         if not math.isfinite(v):
             raise self.fail(key, f"must be a finite number, got {v}")
@@ -134,7 +141,7 @@ class Table:
         if v is _NO:
             return default
         if isinstance(v, bool) or not isinstance(v, int):
-            raise self.fail(key, f"must be an integer, got {v!r}")
+            raise self.fail(key, f"must be an integer, got {_shown(v)}")
         if lo is not None and v < lo:
             raise self.fail(key, f"must be an integer >= {lo}, got {v}")
         if hi is not None and v > hi:
@@ -154,7 +161,7 @@ class Table:
             return None
         choices = list(choices) if choices is not None else None
         if choices is not None and v not in choices:
-            raise self.fail(key, f"must be one of {', '.join(choices)}, got {v!r}")
+            raise self.fail(key, f"must be one of {', '.join(choices)}, got {_shown(v)}")
         if not isinstance(v, str) or not v.strip():
             raise self.fail(key, f"must be {what}")
         return v
@@ -163,10 +170,10 @@ class Table:
         """``[x, y]`` of two finite numbers."""
         if (not isinstance(v, list) or len(v) != 2
                 or any(isinstance(c, bool) or not isinstance(c, (int, float)) for c in v)):
-            raise self.fail(key, f"must be a point [x, y] of two numbers, got {v!r}")
+            raise self.fail(key, f"must be a point [x, y] of two numbers, got {_shown(v)}")
         x, y = float(v[0]), float(v[1])
         if not (math.isfinite(x) and math.isfinite(y)):
-            raise self.fail(key, f"must have finite coordinates, got {v!r}")
+            raise self.fail(key, f"must have finite coordinates, got {_shown(v)}")
         return (x, y)
 
     def ring(self, v: Any, key: str) -> tuple[Point, ...]:
@@ -201,14 +208,14 @@ class Table:
                 raise
             name, what = exc.args
             value = kw.get(name, fs[name].default)
-            raise self.fail(name, f"{what}, got {value!r}") from None
+            raise self.fail(name, f"{what}, got {_shown(value)}") from None
 
     def _chosen(self, name: str, v: Any, choices: tuple) -> Any:
         """``v`` if it is one of ``choices`` (true is not 1: types must match too)."""
         if any(type(v) is type(c) and v == c for c in choices):
             return v
         allowed = [str(c).lower() if isinstance(c, bool) else repr(c).replace("'", '"') for c in choices]
-        raise self.fail(name, f"must be {', '.join(allowed[:-1])} or {allowed[-1]}, got {v!r}")
+        raise self.fail(name, f"must be {', '.join(allowed[:-1])} or {allowed[-1]}, got {_shown(v)}")
 
     def _typed(self, name: str, v: Any, default: Any) -> Any:
         if default is MISSING or default is None:
@@ -219,11 +226,11 @@ class Table:
             return v
         if isinstance(default, str):
             if not isinstance(v, str):
-                raise self.fail(name, f"must be a string, got {v!r}")
+                raise self.fail(name, f"must be a string, got {_shown(v)}")
             return v
         integer = isinstance(default, int)
         if isinstance(v, bool) or not isinstance(v, int if integer else (int, float)):
-            raise self.fail(name, f"must be {'an integer' if integer else 'a number'}, got {v!r}")
+            raise self.fail(name, f"must be {'an integer' if integer else 'a number'}, got {_shown(v)}")
         if not integer and not math.isfinite(v):
-            raise self.fail(name, f"must be a finite number, got {v!r}")
+            raise self.fail(name, f"must be a finite number, got {_shown(v)}")
         return type(default)(v)

@@ -94,8 +94,10 @@ def _evaluate(sub) -> None:
 def _dat(sub) -> None:
     d = sub.add_parser("dat", help="write the Pyomo .dat file of an instance for a model in models/")
     d.add_argument("instance")
-    d.add_argument("--model", default="coverage", choices=("coverage", "priority", "rows", "priority_rows"),
-                   help="coverage: eqs 3-9 as printed; rows: models/coverage_rows.py; priority(_rows): targets first")
+    d.add_argument("--model", default="coverage", choices=("coverage", "priority", "rows", "coverage_rows",
+                                                            "priority_rows"),
+                   help="the model's name in models/, as solve --model takes it: coverage (eqs 3-9 as printed), "
+                        "coverage_rows (or rows), priority, priority_rows (targets first)")
     d.add_argument("--config", help="TOML config (target rule, targets per UAV) for --model priority")
     d.add_argument("--uavs", type=int)
     d.add_argument("--operators", type=int)

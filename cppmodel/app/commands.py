@@ -218,7 +218,7 @@ def _dat_text(model: str, inst, rows, graph, cfg) -> str:
         data, _ = decomposition_data(graph, prio, params_for(get("priority"), cfg).max_rows)
         return dat_text(data, f"cppmodel decomposition data for models/priority.py: {inst.name}")
     name = "coverage_rows" if model == "rows" else model
-    return dat_text(model_data(load_model(name), graph, prio, instance=inst.name, model=name),
+    return dat_text(model_data(load_model(name), graph, prio, instance=inst.name, model=name, path=inst.path),
                     f"cppmodel data for models/{name}.py: {inst.name} (node 0 = launch, 2r+1/2r+2 = row r's ends)")
 
 

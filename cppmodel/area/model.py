@@ -63,8 +63,8 @@ class Fleet:
         if len(speeds) != m:
             if len(set(speeds)) > 1:
                 raise InputError(
-                    f"--uavs {m}: the fleet lists {len(speeds)} different speeds (fleet.speed_m_per_s); "
-                    f"{m} UAVs need as many."
+                    f"--uavs {m}: key 'fleet.speed_m_per_s' lists {len(speeds)} different speeds, one per UAV; "
+                    f"give {m} speeds there, or --uavs {len(speeds)}."
                 )
             speeds = (speeds[0],) * m
         return replace(self, uavs=m, operators=o, speeds_m_per_s=speeds)
@@ -151,7 +151,10 @@ class Instance:
 
     def with_fleet(self, uavs: int | None = None, operators: int | None = None) -> "Instance":
         """The same instance with another fleet size (the ``--uavs``/``--operators`` flags)."""
-        return replace(self, fleet=self.fleet.with_size(uavs, operators))
+        try:
+            return replace(self, fleet=self.fleet.with_size(uavs, operators))
+        except InputError as exc:  # a fleet that lists its speeds: name the file
+            raise InputError(f"{self.path}: {exc}") from None
 
     def to_output(self, points: Any) -> list[list[float]]:
         """Planning coordinates -> the instance's own coordinates (identity without a crs)."""

@@ -166,7 +166,7 @@ def _fleet(t: Table) -> Fleet:
         raise ft.fail("speed_m_per_s", "is missing")
     if isinstance(sv, list):
         if len(sv) != uavs:
-            raise ft.fail("speed_m_per_s", f"lists {len(sv)} speeds for {uavs} UAVs; give one number or one per UAV")
+            raise ft.fail("speed_m_per_s", f"lists {len(sv)} speed{'s' * (len(sv) != 1)} for {uavs} UAVs; give one number or one per UAV")
         speeds = tuple(ft.check_number(s, f"speed_m_per_s[{i}]", lo=MIN_SPEED, hi=MAX_SPEED) for i, s in enumerate(sv))
     else:
         speeds = (ft.number("speed_m_per_s", lo=MIN_SPEED, hi=MAX_SPEED),) * uavs
@@ -272,12 +272,19 @@ def _project(inst: Instance, local_crs: str | None) -> Instance:
     except InputError as exc:
         raise InputError(f"{inst.path}: {exc}") from None
 
-    def loc(p):
-        return tuple(projector.to_local([p])[0])
+    def loc(p, key: str):
+        try:
+            return tuple(projector.to_local([p])[0])
+        except InputError:
+            order = " (lon first, then lat, in degrees)" if projector.crs.upper() in ("EPSG:4326", "OGC:CRS84") else ""
+            raise InputError(f"{inst.path}: key '{key}' has the point {list(p)}, which {inst.crs} cannot place on "
+                             f"the globe{order}; check its coordinates.") from None
 
     return replace(
-        inst, projector=projector, launch=loc(inst.launch),
-        polygon=None if inst.polygon is None else tuple(loc(p) for p in inst.polygon),
-        holes=tuple(tuple(loc(p) for p in h) for h in inst.holes),
-        rows=None if inst.rows is None else tuple(Row(loc(r.start), loc(r.end), r.label) for r in inst.rows),
-        targets=tuple(Target(x.name, loc(x.position), x.priority) for x in inst.targets))
+        inst, projector=projector, launch=loc(inst.launch, "launch"),
+        polygon=None if inst.polygon is None else tuple(loc(p, "area.polygon") for p in inst.polygon),
+        holes=tuple(tuple(loc(p, f"area.holes[{i}]") for p in h) for i, h in enumerate(inst.holes)),
+        rows=None if inst.rows is None else tuple(Row(loc(r.start, f"rows[{i}].start"), loc(r.end, f"rows[{i}].end"),
+                                                      r.label) for i, r in enumerate(inst.rows)),
+        targets=tuple(Target(x.name, loc(x.position, f"targets[{i}].position"), x.priority)
+                      for i, x in enumerate(inst.targets)))

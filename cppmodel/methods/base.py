@@ -59,6 +59,8 @@ class Problem:
         With a flight limit and battery swaps, the graph that keeps both, for a method
         that plans the sorties itself (``exact``, ``priority-exact``); ``graph`` then has no
         flight limit, and the pipeline cuts the other methods' plans into sorties.
+    path : str
+        The instance's file, for a method's sentence on bad input ("" when there is none).
     """
 
     name: str
@@ -68,6 +70,7 @@ class Problem:
     progress: Callable[[str], None] | None = None
     params_of: Callable[[str], Any] | None = None
     sorties: Graph | None = None
+    path: str = ""
 
     def say(self, line: str) -> None:
         if self.progress is not None:

@@ -101,7 +101,7 @@ def family(am) -> str:
     return "arcs"
 
 
-def model_data(am, graph: Graph, prio=None, *, instance: str = "", model: str = "") -> dict:
+def model_data(am, graph: Graph, prio=None, *, instance: str = "", model: str = "", path: str = "") -> dict:
     """The data dict of a model file's family for ``graph`` (and the target rows)."""
     from cppmodel.modeling import rowmodel
 
@@ -118,11 +118,12 @@ def model_data(am, graph: Graph, prio=None, *, instance: str = "", model: str = 
     except InputError:
         raise
     except rowmodel.AsymmetricTimes:
-        way_out = "--method priority-exact" if fam == "priority_rows" else \
-            "--model coverage (eqs 3-9 as printed, which take any times) or --method exact"
-        raise InputError(f"{instance or 'this instance'}: the row model{f' {model!r}' if model else ''} needs flight "
-                         f"times that are the same both ways, and a wind (or per-arc speeds) makes this instance's "
-                         f"depend on the direction; use {way_out}.") from None
+        way_out = ("solve --method priority-exact (no targets-first model file takes a wind)" if fam == "priority_rows"
+                   else "--model coverage (eqs 3-9 as printed, which take any times), or solve --method exact")
+        where = f"{path}: key 'wind'" if path and graph.has_wind else (path or instance or "this instance")
+        raise InputError(f"{where}: the row model{f' {model!r}' if model else ''} needs flight times that are the "
+                         f"same both ways, and a wind (or per-arc speeds) makes this instance's depend on the "
+                         f"direction; use {way_out}.") from None
     except ValueError as exc:
         raise InputError(str(exc)) from None
 
@@ -215,7 +216,7 @@ def _set_start(inst, graph: Graph, fam: str, solver: SolverConfig, start, cutoff
 
 def solve_milp(graph: Graph, solver: SolverConfig, *, instance: str = "", model: str = "coverage",
                start=None, prio=None, cutoff: bool = True, method: str = "milp", symmetry="auto",
-               say=None) -> Plan:
+               say=None, path: str = "") -> Plan:
     """Solve a model file; the plan carries the solver's bound and gap.
 
     ``start`` is a plan's sequences to start from, or ``start(family, seconds)`` that
@@ -242,7 +243,7 @@ def solve_milp(graph: Graph, solver: SolverConfig, *, instance: str = "", model:
                                    "nothing was built (raise --time-limit, or use --model coverage_rows or method "
                                    "auto on this size)")
     t0 = time.perf_counter()
-    inst = _instance(am, model_data(am, graph, prio, instance=instance, model=model), model)
+    inst = _instance(am, model_data(am, graph, prio, instance=instance, model=model, path=path), model)
     build = time.perf_counter() - t0
     if build >= solver.time_limit_s:  # the limit is the whole call's: building counts
         return no_plan(instance=instance, method=method, status="no_solution", solver=solver.name,
@@ -336,7 +337,7 @@ def _solve(problem: Problem, params: MilpParams, budget: Budget, seed: int) -> P
     name = "milp-priority" if problem.prio is not None else "milp"
     return solve_milp(problem.graph, solver, instance=problem.name, model=params.model,
                       start=_start_of(problem, params, seed), prio=problem.prio, cutoff=params.cutoff,
-                      method=name, symmetry=params.symmetry, say=problem.say)
+                      method=name, symmetry=params.symmetry, say=problem.say, path=problem.path)
 
 
 METHOD = Method("milp", "milp", "a Pyomo model file (models/coverage.py as printed, models/coverage_rows.py, "

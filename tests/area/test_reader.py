@@ -100,6 +100,31 @@ def test_speed_list_per_uav():
         make_instance(data)
 
 
+def test_fleet_and_point_sentences_name_the_file_and_speak_the_files_language(tmp_path):
+    """--uavs against a speed list names the file and the key; a TOML boolean is quoted as TOML's
+    true (it read 'True'); one speed for two UAVs is 'speed' (it read '1 speeds'); in a lon/lat
+    instance a target outside the area is quoted in degrees (it was in planning-frame metres) and
+    a point with lat and lon swapped names its key (it named no file and no key)."""
+    data = instance_dict()
+    data["fleet"] = {"uavs": 2, "speed_m_per_s": [10.0, 15.0]}
+    with pytest.raises(InputError, match=r"^.*: --uavs 3: key 'fleet.speed_m_per_s' lists 2 different speeds"):
+        make_instance(data).with_fleet(3, None)
+    data["fleet"] = {"uavs": 2, "speed_m_per_s": True}
+    with pytest.raises(InputError, match="got true"):
+        make_instance(data)
+    data["fleet"] = {"uavs": 2, "speed_m_per_s": [10.0]}
+    with pytest.raises(InputError, match="lists 1 speed for 2 UAVs"):
+        make_instance(data)
+    cay = (INSTANCES / "geo" / "sand_cay_lonlat.toml").read_text()
+    for target, pattern in (("[114.5, 10.4]", r"key 'targets\[1\].position' \[114.5000000, 10.4000000\] must lie"),
+                            ("[10.372, 114.48]", r"key 'targets\[1\].position' has the point \[10.372, 114.48\], which "
+                                                 r"EPSG:4326 cannot place on the globe \(lon first")):
+        path = tmp_path / "cay.toml"
+        path.write_text(cay + f'\n[[targets]]\nname = "t"\nposition = {target}\npriority = 2\n')
+        with pytest.raises(InputError, match=f"^{re.escape(str(path))}: {pattern}"):
+            load_instance(path)
+
+
 def test_with_fleet_overrides_size():
     """with_fleet changes M and O and keeps the speed; zero UAVs is refused."""
     inst = make_instance().with_fleet(3, 2)

@@ -265,6 +265,8 @@ def test_wind_is_refused_with_one_sentence_naming_the_instance():
     with pytest.raises(InputError, match=r"^windy isle: .*same both ways.*use --model coverage") as exc:
         solve_milp(g, SOLVER, instance="windy isle", model="coverage_rows")
     assert str(exc.value).count(". ") == 0 and str(exc.value).endswith(".")
-    with pytest.raises(InputError, match="windy isle: .*use --method priority-exact"):
+    with pytest.raises(InputError, match="windy isle: .*use solve --method priority-exact"):
         solve_milp(g, SOLVER, instance="windy isle", model="priority_rows", prio=PriorityRows((1,), (False,), (1,), 3))
     assert solve_milp(g, SOLVER, instance="windy isle", model="coverage").status == "optimal"
+    with pytest.raises(InputError, match=r"^isle.toml: key 'wind': the row model"):  # given the file, it names it
+        solve_milp(g, SOLVER, instance="windy isle", model="coverage_rows", path="isle.toml")

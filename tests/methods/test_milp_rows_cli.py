@@ -51,12 +51,13 @@ def test_dat_for_the_row_model_runs_under_pyomo_solve(tmp_path):
 
 
 def test_wind_with_the_row_model_is_one_sentence_and_exit_2(tmp_path):
-    """A wind makes times direction-dependent: the row model refuses, naming the instance and --model coverage."""
+    """A wind makes times direction-dependent: the row model refuses, naming the instance's file and key
+    (it had named the instance's name) and --model coverage."""
     windy = tmp_path / "windy.toml"
     windy.write_text((DATA / "tiny_rows3.toml").read_text().replace('name = "tiny three rows"', 'name = "windy rows"')
                      + "\n[wind]\nspeed_m_per_s = 4.0\nfrom_deg = 270.0\n")
     proc = cli("solve", windy, "--method", "milp", "--model", "coverage_rows")
-    assert_one_line_error(proc, "windy rows")
+    assert_one_line_error(proc, f"{windy}: key 'wind'")
     assert "--model coverage " in proc.stderr and "same both ways" in proc.stderr
     assert cli("solve", windy, "--method", "milp", "--model", "coverage").returncode == 0
 
