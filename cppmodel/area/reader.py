@@ -212,6 +212,10 @@ def _targets(t: Table) -> tuple[Target, ...]:
     if len(set(pris)) != len(pris):
         dup = sorted({p for p in pris if pris.count(p) > 1})
         raise t.fail("targets.priority", f"must be distinct positive integers; {dup} repeated")
+    names = [x.name for x in targets]
+    if len(set(names)) != len(names):  # the plan's target reports are keyed by name
+        dup = sorted({n for n in names if names.count(n) > 1})
+        raise t.fail("targets.name", f"must be distinct (the plan reports each target by its name); {dup} repeated")
     return tuple(targets)
 
 
