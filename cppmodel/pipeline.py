@@ -113,6 +113,7 @@ def run(inst: Instance, method: str, cfg: Config | None = None, *, seed: int = 0
             plan = plan.with_(message=f"{plan.message}; {said}" if plan.message else said,
                               stats={**plan.stats, "flyable_sets_stopped": True})
     plan = _checked(plan, m, graph, problem.prio)
+    plan = _idle_turns(plan, graph)
     if sweep_s:
         plan = plan.with_(stats={**plan.stats, "sweep_seconds": round(sweep_s, 3)})
     if sweep.cut_short:
@@ -170,6 +171,32 @@ def _decomposes(inst: Instance) -> bool:
     from cppmodel.area.sweeps import is_convex
 
     return inst.rows is None and inst.sweep in ("auto", "cells") and not is_convex(area_polygon(inst))
+
+
+def _idle_turns(plan: Plan, graph: Graph) -> Plan:
+    """The plan, its message saying so where an unused UAV of a mixed fleet holds a launch turn.
+
+    Eq 3 numbers the UAVs in the order the fleet lists them, and a UAV's delay is its turn
+    whether or not the ones before it fly (the paper's UAVs are alike, so the used ones come
+    first). With mixed speeds a method may leave an early, slow UAV unused; listed after
+    the UAVs that fly, it would hold no turn before theirs, and the same routes would end by
+    the makespan given here (each used UAV launched at its rank among the used ones).
+    """
+    if not plan.has_routes or len(set(graph.airspeed.tolist())) < 2 or graph.delays is not None:
+        return plan
+    used = [u for u in plan.uavs if u.used]
+    idle = [u.uav for u in plan.uavs if not u.used and any(v.uav > u.uav for v in used)]
+    if not idle:
+        return plan
+    sooner = max(u.time_min - u.launch_delay_min + graph.delay(i) for i, u in enumerate(used, start=1))
+    if sooner >= plan.makespan_min - 1e-9:
+        return plan
+    said = (f"UAV{'s' * (len(idle) > 1)} {', '.join(map(str, idle))} fl{'ies' if len(idle) == 1 else 'y'} nothing "
+            f"but hold{'s' * (len(idle) == 1)} {'its' if len(idle) == 1 else 'their'} launch turn (eq 3 numbers the "
+            f"UAVs as fleet.speed_m_per_s lists them): listed after the UAVs that fly, the same routes would end by "
+            f"{sooner:.4f} min")
+    return plan.with_(message=f"{plan.message}; {said}" if plan.message else said,
+                      stats={**plan.stats, "makespan_with_idle_listed_last_min": round(sooner, 6)})
 
 
 def _checked(plan: Plan, m: Method, graph: Graph, prio) -> Plan:

@@ -130,4 +130,6 @@ def summary(run: Run) -> str:
         when = "-" if t.detection_time_min is None else f"{t.detection_time_min:.3f} min"
         seen = "" if t.in_footprint is not False else f" (nominal: row {t.row} passes {t.offset_m:.0f} m away, outside the footprint)"
         lines.append(f"target {t.priority} {t.name!r}: row {t.row}, UAV {t.uav}, detected at {when}{seen}")
+    if p.message:  # what the method, the sorties and the limits did (the JSON's message)
+        lines.append(f"note: {p.message}")
     return "\n".join(lines)

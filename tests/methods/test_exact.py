@@ -254,3 +254,20 @@ def test_targets_from_positions_on_random_polygons(coords, n, m, o, fx, fy, rule
     check_plan(plan, g)
     assert targets_first_ok(plan, prio) == []
     assert plan.makespan_min >= best.makespan_min - 1e-9
+
+
+def test_an_unused_uav_that_holds_a_launch_turn_is_said_with_what_listing_it_last_gives():
+    """Eq 3 numbers the UAVs as the fleet lists them: with speeds [0.5, 15] the slow UAV 1 flies nothing
+    yet holds the first turn, so UAV 2 launches at 4 min. The plan says so, with the makespan of the
+    same routes were UAV 1 listed last, which is the optimum of the fleet listed [15, 0.5]."""
+    from cppmodel.pipeline import run
+
+    rows = [((200.0, 100.0), (1200.0, 100.0)), ((200.0, 250.0), (1200.0, 250.0))]
+    slow_first = run(rows_instance(rows, uavs=2, operators=1, setup=2.0, speed=[0.5, 15.0]), "exact").plan
+    fast_first = run(rows_instance(rows, uavs=2, operators=1, setup=2.0, speed=[15.0, 0.5]), "exact").plan
+    assert not slow_first.uavs[0].used and slow_first.uavs[1].launch_delay_min == pytest.approx(4.0)
+    assert "UAV 1 flies nothing but holds its launch turn" in slow_first.message
+    assert slow_first.stats["makespan_with_idle_listed_last_min"] == pytest.approx(fast_first.makespan_min, abs=1e-6)
+    assert "launch turn" not in fast_first.message and fast_first.makespan_min < slow_first.makespan_min - 1.9
+    same = run(rows_instance(rows, uavs=3, operators=1, setup=2.0, speed=12.5), "exact").plan
+    assert "launch turn" not in same.message  # one speed: the used UAVs come first
