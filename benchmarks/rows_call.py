@@ -1,8 +1,10 @@
 """One whole call of a row model, as the CLI will make it: load, build, solve, read, check.
 
-Until ``cppmodel solve --method milp --model coverage_rows`` is wired, this is the call
-whose wall time the acceptance of issue 12 counts (Python start and imports included when
-it is run as a subprocess). It prints one JSON object: status, makespan, bound, seconds.
+The same call as ``cppmodel solve --method milp --model coverage_rows``, with the switches
+``bench_rows_calls.py`` measures (warm starts, the priority model); it was the call whose wall
+time the acceptance of issue 12 counted before the CLI took the row models (Python start and
+imports included when it is run as a subprocess). It prints one JSON object: status,
+makespan, bound, seconds.
 
     python benchmarks/rows_call.py instances/printed/jinghong_printed.toml --uavs 3 --operators 2
     python benchmarks/rows_call.py --strip 9 --seed 1 --uavs 4 --operators 2 --warm fast

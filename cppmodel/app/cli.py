@@ -73,7 +73,8 @@ def _solve(sub) -> None:
     s.add_argument("--model", help="model for --method milp: a name in models/ or a .py file (default coverage)")
     s.add_argument("--json", action="store_true", help="one JSON object on stdout")
     s.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
-    s.add_argument("--out", help="folder for the plan JSON and the turning-point CSV")
+    s.add_argument("--out", help="folder for the plan JSON, the turning-point CSV, the HTML map and --export's "
+                                  "missions (without it, --export writes into the current folder)")
     s.add_argument("--figure", action="store_true", help="also draw the plan as DIR/<instance>_<method>.png (with --out)")
     s.add_argument("--export", choices=FORMATS, help="also export the mission")
     s.add_argument("--origin", help="LON,LAT of a metric instance's (0, 0), for --export")
