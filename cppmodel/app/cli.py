@@ -69,7 +69,7 @@ def _solve(sub) -> None:
                    help="seconds for the call: the row choice (half at most), then whichever method runs "
                         "(overrides solver.time_limit_s and the methods' limits)")
     s.add_argument("--iterations", type=int, help="iterations for seeded methods (overrides their config)")
-    s.add_argument("--seed", type=_seed, default=0, help="seed for the seeded methods (a non-negative integer)")
+    s.add_argument("--seed", type=_seed, help="seed for the seeded methods (a non-negative integer; default 0)")
     s.add_argument("--model", help="model for --method milp: a name in models/ or a .py file (default coverage)")
     s.add_argument("--json", action="store_true", help="one JSON object on stdout")
     s.add_argument("--quiet", action="store_true", help="no progress lines on stderr")

@@ -110,8 +110,12 @@ def cmd_solve(args) -> int:
         outputs.export_preflight(args, inst, origin)
     outputs.names_fit(args, inst)
     progress = None if args.quiet else _progress
+    given = [f"--{f}" for f in ("seed", "iterations") if getattr(args, f) is not None]
+    if given and progress is not None and args.method != "auto" and not registry.get(args.method).stochastic:
+        progress(f"{' and '.join(given)}: method {args.method} is not seeded, so {'they change' if len(given) > 1 else 'it changes'} "
+                 "nothing (the seeded methods: fast, aco, gd and their -priority forms)")
     with _stdout_on_stderr(args.json):  # stdout is the JSON's alone: a solver's log or Pyomo's warnings go aside
-        result = run(inst, args.method, cfg, seed=args.seed, model=args.model, time_limit_s=args.time_limit,
+        result = run(inst, args.method, cfg, seed=args.seed or 0, model=args.model, time_limit_s=args.time_limit,
                      iterations=args.iterations, progress=progress)
     d = plan_dict(result)
     if origin is not None and args.export:  # where the missions put the metric frame's (0, 0): export finds it

@@ -159,7 +159,10 @@ def write_instance_toml(area_file: str | os.PathLike, launch_lonlat: tuple[float
 
     area_file = Path(area_file)
     target = Path(instance_path) if instance_path is not None else area_file.with_suffix(".toml")
-    va = read_area(area_file, layer, feature)
+    try:
+        va = read_area(area_file, layer, feature)
+    except InputError as exc:  # the reader names the instance's keys; init takes them as flags
+        raise InputError(str(exc).replace("area.layer", "--layer").replace("area.feature", "--feature")) from None
     rel = Path(os.path.relpath(area_file.resolve(), target.resolve().parent)).as_posix()
     sv = {k: DEFAULTS[k] for k in ("footprint_m", "overlap", "altitude_m")} | {
         "sensor_width_mm": None, "focal_length_mm": None} | (sensor or {})

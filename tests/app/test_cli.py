@@ -320,3 +320,14 @@ def test_json_stdout_is_the_json_alone_whatever_the_solver_prints(tmp_path):
                      + "\nmodel.eq9_fleet_size = pyo.Constraint(rule=eq9_fleet_size_rule)\n")
     d, proc = cli_json("solve", DATA / "tiny_rows3.toml", "--method", "milp", "--model", model, "--quiet")
     assert d["status"] in ("optimal", "feasible") and "Implicitly replacing" in proc.stderr
+
+
+def test_seed_or_iterations_for_a_method_that_is_not_seeded_is_said():
+    """--seed and --iterations change nothing for exact: stderr says so (they were ignored silently);
+    for fast, which they steer, nothing is said, and the plan is exact's either way."""
+    plain = cli("solve", INSTANCES / "hongxiu.toml", "--method", "exact", "--json")
+    seeded = cli("solve", INSTANCES / "hongxiu.toml", "--method", "exact", "--seed", "3", "--iterations", "5", "--json")
+    assert seeded.returncode == 0 and "--seed and --iterations: method exact is not seeded" in seeded.stderr
+    assert json.loads(seeded.stdout)["makespan_min"] == json.loads(plain.stdout)["makespan_min"]
+    fast = cli("solve", INSTANCES / "hongxiu.toml", "--method", "fast", "--seed", "3")
+    assert fast.returncode == 0 and "not seeded" not in fast.stderr

@@ -104,8 +104,10 @@ def test_ambiguous_area_file_fails_before_writing(tmp_path):
     feats["features"].append(other)
     area = tmp_path / "two.geojson"
     area.write_text(json.dumps(feats))
-    with pytest.raises(InputError, match=r"two.geojson: layer 'sand_cay' has 2 polygon features, feature 0 'Sand cay'"):
+    with pytest.raises(InputError, match=r"two.geojson: layer 'sand_cay' has 2 polygon features, feature 0 'Sand cay'"
+                       r".*choose one with --feature") as exc:  # init's flag, not the instance's key area.feature
         init(area, "--launch", "114.4755,10.368")
+    assert "area.feature" not in str(exc.value)
     assert not (tmp_path / "two.toml").exists()
     assert init(area, "--launch", "114.4755,10.358", "--feature", "Other cay") == 0
     text = (tmp_path / "two.toml").read_text()
