@@ -28,7 +28,7 @@ takes at least.
 The listing is capped (``MAX_SETS`` sets, ``MAX_WORK`` Held-Karp operations, both scaled
 by ``[limits] flyable_sets``): with a battery that flies many rows the sets explode and the
 bound gives way (returns 0) to the cheap ones, which can then be far below (17.8 % on one
-benchmark area that 278,478 sets bring to 3.9 %, in 33 s: the README).
+benchmark area that 278,478 sets bring to 3.9 %, in 10.6 s: the README).
 """
 
 from __future__ import annotations
