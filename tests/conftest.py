@@ -281,6 +281,15 @@ def cli(*args, cwd=None, timeout=120) -> subprocess.CompletedProcess:
                           cwd=cwd or ROOT, timeout=timeout)
 
 
+def ctrl_c_reaches_it() -> None:
+    """A subprocess's ``preexec_fn``: Ctrl-C (SIGINT) back to Python's default. A shell runs a
+    background job with SIGINT ignored, and a child inherits that, so a suite started with ``&``
+    or ``nohup`` would see no KeyboardInterrupt in the tests that send one."""
+    import signal
+
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def assert_one_line_error(proc, name):
     """Exit status 2, stdout empty, exactly one line on stderr naming ``name``, no traceback."""
     assert proc.returncode == 2, (proc.returncode, proc.stderr)

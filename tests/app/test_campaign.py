@@ -15,6 +15,7 @@ import cloudpickle
 import pandas as pd
 import pytest
 
+from conftest import ctrl_c_reaches_it
 from cppmodel.app.campaign import ConvexFamily, expand_grid, report
 from cppmodel.app.campaign import COLUMNS, Task, library, run_campaign, run_task
 from cppmodel.errors import InputError
@@ -196,7 +197,8 @@ def test_ctrl_c_of_a_campaign_is_one_line(grid, tmp_path):
 def _campaign_under_way(grid, out, done: int, stdout) -> subprocess.Popen:
     """`cppmodel bench GRID --out OUT` in a session of its own, once ``done`` tasks are written."""
     cmd = [sys.executable, "-m", "cppmodel.app.cli", "bench", str(grid), "--out", str(out), "--workers", "2"]
-    proc = subprocess.Popen(cmd, cwd=ROOT, stdout=stdout, stderr=subprocess.PIPE, text=True, start_new_session=True)
+    proc = subprocess.Popen(cmd, cwd=ROOT, stdout=stdout, stderr=subprocess.PIPE, text=True, start_new_session=True,
+                            preexec_fn=ctrl_c_reaches_it)
     deadline = time.monotonic() + 60
     while len(list((out / "tasks").glob("*.json"))) < done and proc.poll() is None and time.monotonic() < deadline:
         time.sleep(0.02)

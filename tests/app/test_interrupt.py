@@ -7,7 +7,7 @@ import subprocess
 import sys
 import time
 
-from conftest import DATA, ROOT, assert_one_line_error, cli
+from conftest import DATA, ROOT, assert_one_line_error, cli, ctrl_c_reaches_it
 
 
 def test_ctrl_c_stops_a_milp_within_two_seconds(tmp_path):
@@ -15,7 +15,8 @@ def test_ctrl_c_stops_a_milp_within_two_seconds(tmp_path):
     out = tmp_path / "out"
     proc = subprocess.Popen([sys.executable, "-m", "cppmodel.app.cli", "solve", str(DATA / "tiny_rows6_3uav.toml"),
                              "--method", "milp", "--time-limit", "120", "--out", str(out)],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=ROOT)
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=ROOT,
+                            preexec_fn=ctrl_c_reaches_it)
     time.sleep(4.0)  # well inside the solve: this instance takes HiGHS far longer to prove
     assert proc.poll() is None, "the solve ended before it could be interrupted"
     t0 = time.perf_counter()
