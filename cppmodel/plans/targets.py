@@ -57,13 +57,18 @@ def _seg_dist(p, a, b) -> tuple[float, float]:
     return float(np.linalg.norm(p - (a + s * ab))), s
 
 
+SHARE_NODES = 50_000  # states the exact packing search visits at most (beyond: unknown, the methods answer)
+
+
 def unshareable(prio: PriorityRows | None, uavs: int) -> str | None:
     """The sentence saying why no plan can fly the targets first within ``max_per_uav``, or None.
 
     A target row goes whole to one owner, so the rows' target counts must pack into ``uavs``
-    owners of at most ``max_per_uav`` each (bin packing over a few rows: a search, rows by
-    decreasing count, owners of equal load tried once). That is the instance's property, the
-    same for every method, so it is said before any method runs.
+    owners of at most ``max_per_uav`` each: bin packing. That is the instance's property, the
+    same for every method, so it is said before any method runs. First fit by decreasing
+    count proves a packing; Martello and Toth's bound L2 proves there is none; between the
+    two an exact search (:func:`_packs`) decides within ``SHARE_NODES`` states, else the
+    question is left to the methods (None), so this never delays a run.
     """
     cap = None if prio is None else prio.max_per_uav
     if cap is None or not prio.rows:
@@ -73,26 +78,66 @@ def unshareable(prio: PriorityRows | None, uavs: int) -> str | None:
         row = prio.rows[prio.counts.index(counts[0])]
         return (f"row {row} holds {counts[0]} targets, more than priority.max_targets_per_uav = {cap}, and a target "
                 "row is flown whole by one UAV: raise the cap (more UAVs cannot help).")
-    load = [0] * uavs
-
-    def fits(i: int) -> bool:
-        if i == len(counts):
-            return True
-        tried = set()
-        for k in range(uavs):
-            if load[k] + counts[i] <= cap and load[k] not in tried:
-                tried.add(load[k])
-                load[k] += counts[i]
-                if fits(i + 1):
-                    return True
-                load[k] -= counts[i]
-        return False
-
-    if sum(counts) <= cap * uavs and fits(0):
+    if _first_fit(counts, cap) <= uavs or (_l2(counts, cap) <= uavs and _packs(counts, cap, uavs) is not False):
         return None
-    return (f"the {len(counts)} target rows hold {sum(counts)} targets ({', '.join(map(str, counts))} a row), which "
+    shown = ", ".join(map(str, counts[:12])) + (", ..." if len(counts) > 12 else "")
+    return (f"the {len(counts)} target rows hold {sum(counts)} targets ({shown} a row), which "
             f"{uavs} UAVs of at most priority.max_targets_per_uav = {cap} each cannot share (a target row is flown "
             "whole by one UAV): add UAVs or raise the cap.")
+
+
+def _first_fit(counts: list[int], cap: int) -> int:
+    """Owners that first fit needs for ``counts`` (decreasing) within ``cap``: at least the fewest."""
+    loads: list[int] = []
+    for c in counts:
+        k = next((k for k, x in enumerate(loads) if x + c <= cap), None)
+        if k is None:
+            loads.append(c)
+        else:
+            loads[k] += c
+    return len(loads)
+
+
+def _l2(counts: list[int], cap: int) -> int:
+    """Martello and Toth's lower bound L2 on the owners ``counts`` need (each at most ``cap``)."""
+    best = math.ceil(sum(counts) / cap)
+    for a in range(0, cap // 2 + 1):
+        j1 = [c for c in counts if c > cap - a]
+        j2 = [c for c in counts if cap - a >= c > cap / 2]
+        j3 = [c for c in counts if cap / 2 >= c >= a]
+        room = len(j2) * cap - sum(j2)
+        best = max(best, len(j1) + len(j2) + max(0, math.ceil((sum(j3) - room) / cap)))
+    return best
+
+
+def _packs(counts: list[int], cap: int, uavs: int) -> bool | None:
+    """Whether ``counts`` (decreasing) pack into ``uavs`` owners of at most ``cap``: a depth-first
+    search over the owners' loads (sorted, so equal loads are one state), failed states
+    remembered; None past ``SHARE_NODES`` states. A loop, not recursion: a thousand target
+    rows are a thousand levels."""
+    failed: set[tuple[int, tuple[int, ...]]] = set()
+    stack = [(0, (0,) * uavs, 0)]  # (row, sorted loads, next owner load to try)
+    visited = 0
+    while stack:
+        i, loads, j = stack.pop()
+        if i == len(counts):
+            return True
+        if j == 0:
+            if (i, loads) in failed:
+                continue
+            visited += 1
+            if visited > SHARE_NODES:
+                return None
+        seen = {loads[k] for k in range(j)}
+        k = next((k for k in range(j, uavs) if loads[k] + counts[i] <= cap and loads[k] not in seen), None)
+        if k is None:
+            failed.add((i, loads))
+            continue
+        stack.append((i, loads, k + 1))  # the next owner load for this row, after this one's subtree
+        nxt = list(loads)
+        nxt[k] += counts[i]
+        stack.append((i + 1, tuple(sorted(nxt)), 0))
+    return False
 
 
 def search_row(target: Target, rows: tuple[Row, ...], rule: str) -> tuple[int, bool]:

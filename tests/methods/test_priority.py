@@ -242,6 +242,42 @@ def test_unshareable_agrees_with_every_owner_assignment():
     assert unshareable(PriorityRows((0,), (False,), (9,), None), 1) is None
 
 
+def test_unshareable_is_quick_and_right_where_a_plain_search_explodes():
+    """Cases the review found: 25 rows of 3 targets for 8 UAVs of at most 10 (the sum fits, no packing
+    does: a plain search took 78 s), 1,200 target rows (a recursion per row raised RecursionError),
+    and 300 random packings of 8-20 rows checked against a memoised search over sorted loads."""
+    import functools
+
+    from cppmodel.plans.targets import unshareable
+
+    def prio(counts, cap):
+        return PriorityRows(tuple(range(len(counts))), (False,) * len(counts), tuple(counts), cap)
+
+    assert "cannot share" in unshareable(prio([3] * 25, 10), 8)
+    assert unshareable(prio([3] * 24, 10), 8) is None
+    assert unshareable(prio([1] * 1200, 3), 400) is None and "cannot share" in unshareable(prio([1] * 1200, 3), 399)
+
+    def packs(counts, cap, uavs):
+        @functools.lru_cache(None)
+        def f(i, loads):
+            if i == len(counts):
+                return True
+            for load in set(loads):
+                if load + counts[i] <= cap:
+                    nxt = list(loads)
+                    nxt[nxt.index(load)] += counts[i]
+                    if f(i + 1, tuple(sorted(nxt))):
+                        return True
+            return False
+        return f(0, (0,) * uavs)
+
+    rng = np.random.default_rng(11)
+    for _ in range(300):
+        cap, uavs, n = int(rng.integers(3, 12)), int(rng.integers(2, 7)), int(rng.integers(8, 20))
+        counts = sorted((int(c) for c in rng.integers(1, cap + 1, n)), reverse=True)
+        assert (unshareable(prio(counts, cap), uavs) is None) == packs(tuple(counts), cap, uavs), (counts, cap, uavs)
+
+
 def test_targets_that_no_fleet_can_share_get_one_answer_from_every_method(tmp_path):
     """Three target rows of one target each, two UAVs, at most one target per UAV: every method that
     flies targets first says infeasible with the same sentence, before any work (the decomposition had
