@@ -101,15 +101,17 @@ def run(inst: Instance, method: str, cfg: Config | None = None, *, seed: int = 0
     if plan.has_routes and (plan.bound_min is None or m.kind == "milp"):
         plan = with_proven_bound(plan, problem, cfg)
     if sorties and plan.has_routes and not plan.stats.get("planned_sorties"):
-        deadline = None if budget.wall_s is None else started + budget.wall_s
+        deadline = None  # the user's limit, not a method's safety net; at least a tenth of it after the method
+        if limit_s is not None:
+            deadline = max(started + (budget.wall_s or 0.0), time.perf_counter() + METHOD_SHARE * limit_s)
         counted = lower_bound(graph, problem.prio, cfg.limits.flyable_sets, deadline)  # once, for both cuts
         one_battery, plan = plan, in_sorties(plan, graph, problem.prio, counted)
         if m.name in SORTIE_FLEET_METHODS and plan.has_routes:
             plan = _sortie_stages(plan, one_battery, problem, graph, cfg, budget, started, seed, counted, limit_s)
         if stopped_by_time(graph):
-            limit = budget.wall_s if limit_s is None else limit_s
-            said = (f"the time limit of {limit:g} s stopped the listing of the row sets one battery flies, which the "
-                    "flyable-set bound and the set partition need")
+            said = (f"the time limit of {limit_s:g} s stopped the listing of the row sets one battery flies, which the "
+                    + ("flyable-set bound and the set partition need" if m.name in SORTIE_FLEET_METHODS
+                       else "flyable-set bound needs"))
             plan = plan.with_(message=f"{plan.message}; {said}" if plan.message else said,
                               stats={**plan.stats, "flyable_sets_stopped": True})
     plan = _checked(plan, m, graph, problem.prio)

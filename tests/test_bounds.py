@@ -468,3 +468,29 @@ def test_a_deadline_stops_the_listing_and_a_later_call_with_time_lists_again():
     assert fs.flyable_sets(g, prio, deadline=gone) is None and fs.stopped_by_time(g)
     assert fs.flyable_sets(g, prio) is not None and not fs.stopped_by_time(g)
     fs._LAST[:] = [None, None, None, {}, None]
+
+
+def test_a_deadline_that_passes_partway_stops_the_listing_between_batches(monkeypatch):
+    """The clock passes the deadline after the listing has priced some sizes: it stops there (None,
+    stopped_by_time), and a call with no deadline lists the same sets as a listing never stopped."""
+    from cppmodel.bounds import flysets as fs
+
+    g = next(g for g in (_battery(s) for s in range(40)) if fs.flyable_sets(g) is not None
+             and max(map(len, fs.flyable_sets(g)[0])) >= 3)
+    whole = fs.flyable_sets(g)
+    fs._LAST[:] = [None, None, None, {}, None]
+    calls, grown = [0], []
+    real_grown = fs._grown
+
+    def clock():
+        calls[0] += 1
+        return 0.0 if calls[0] <= 2 else 10.0  # two sizes priced, then past the deadline
+
+    monkeypatch.setattr(fs.time, "perf_counter", clock)
+    monkeypatch.setattr(fs, "_grown", lambda *a: grown.append(a[1].shape[1]) or real_grown(*a))
+    assert fs.flyable_sets(g, deadline=5.0) is None and fs.stopped_by_time(g)
+    assert sorted(set(grown))[:2] == [1, 2] and len(set(grown)) == 3  # sizes 1 and 2 priced, size 3 begun
+    monkeypatch.undo()
+    again = fs.flyable_sets(g)
+    assert again[0] == whole[0] and np.array_equal(again[1], whole[1]) and not fs.stopped_by_time(g)
+    fs._LAST[:] = [None, None, None, {}, None]

@@ -108,6 +108,40 @@ def test_the_flyable_set_listing_keeps_to_the_time_limit():
     assert "flyable_sets_stopped" not in free.plan.stats and "stopped the listing" not in free.plan.message
 
 
+def test_a_method_that_spends_its_whole_limit_still_gets_the_flyable_set_bound(monkeypatch):
+    """The listing's deadline is the user's --time-limit, at least a tenth of it after the method: a
+    method that spends all of its share (gd, aco at their limit) still gets the flyable-set bound where
+    the listing takes milliseconds (it had been skipped, and the plan blamed the limit)."""
+    import dataclasses
+    import time as _time
+
+    import cppmodel.pipeline as pipeline
+    from conftest import rows_instance
+
+    inst = rows_instance([((0.0, 40.0 * i), (1000.0, 40.0 * i)) for i in range(30)], uavs=4, operators=1,
+                         setup=2.0, launch=(0.0, -100.0), max_flight=6.0)  # above the DP: the listing's bound
+    inst = dataclasses.replace(inst, fleet=dataclasses.replace(inst.fleet, battery_swap_min=3.0))
+    free = run(inst, "gd").plan
+    assert free.stats["bound_from"] == "flyable sets with sorties"
+    real = pipeline.registry.get
+
+    def slow(name):
+        m = real(name)
+        if name != "gd":
+            return m
+
+        def solve(problem, params, budget, seed):
+            plan = m.solve(problem, params, budget, seed)
+            _time.sleep(budget.wall_s)  # the whole limit spent
+            return plan
+        return dataclasses.replace(m, solve=solve)
+
+    monkeypatch.setattr(pipeline.registry, "get", slow)
+    spent = run(inst, "gd", time_limit_s=0.5).plan
+    assert "flyable_sets_stopped" not in spent.stats and spent.bound_min == pytest.approx(free.bound_min)
+    assert spent.stats["bound_from"] == free.stats["bound_from"]
+
+
 def test_the_second_fleet_candidate_shares_the_limit_too(monkeypatch):
     """With targets, the fleet planned targets first runs on what the first candidate left; when that
     is nothing it is skipped and the plan says so."""
