@@ -235,12 +235,14 @@ def in_sorties(plan: Plan, graph: Graph, prio=None, counted: tuple[float, str] |
     try:
         seqs, moved = hand_over(graph, plan.sequences(), prio)
     except NoTaker as stuck:
+        others = [m for m in ("fast", "priority-exact") if m not in (plan.method, plan.solver)]
         return no_plan(instance=plan.instance, method=plan.method, status="no_solution",
                        solve_seconds=plan.solve_seconds, solver=plan.solver, stats=plan.stats,
                        message=f"{plan.method}: target row {stuck.row}, which its owner in this method's plan cannot "
                                f"fly within max_flight_time_min = {graph.max_flight_time_min:g}, has no other UAV "
-                               "that can and has room for its targets (max_targets_per_uav); --method fast or "
-                               "priority-exact plans the battery with the targets")
+                               "that can and has room for its targets (max_targets_per_uav); --method "
+                               f"{' or '.join(others)} plans the battery with the targets (priority-exact where "
+                               "its DP fits)")
     stats, status = dict(plan.stats), plan.status
     if moved:
         stats["handed_over_rows"], status = moved, "feasible"

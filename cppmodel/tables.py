@@ -46,6 +46,8 @@ def _shown(v) -> str:
     """A value as the file wrote it: TOML's ``true``/``false`` for booleans, else Python's repr."""
     if isinstance(v, bool):
         return "true" if v else "false"
+    if isinstance(v, (list, tuple)):
+        return "[" + ", ".join(map(_shown, v)) + "]"
     return repr(v)
 
 class Table:

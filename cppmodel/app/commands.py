@@ -111,9 +111,11 @@ def cmd_solve(args) -> int:
     outputs.names_fit(args, inst)
     progress = None if args.quiet else _progress
     given = [f"--{f}" for f in ("seed", "iterations") if getattr(args, f) is not None]
-    if given and progress is not None and args.method != "auto" and not registry.get(args.method).stochastic:
+    chosen = registry.get(args.method)
+    if given and progress is not None and args.method != "auto" and not chosen.stochastic and chosen.kind != "milp":
         progress(f"{' and '.join(given)}: method {args.method} is not seeded, so {'they change' if len(given) > 1 else 'it changes'} "
-                 "nothing (the seeded methods: fast, aco, gd and their -priority forms)")
+                 "nothing (the seeded methods: fast, aco, gd, aco-priority, gd-priority; auto and milp's warm start "
+                 "through fast)")
     with _stdout_on_stderr(args.json):  # stdout is the JSON's alone: a solver's log or Pyomo's warnings go aside
         result = run(inst, args.method, cfg, seed=args.seed or 0, model=args.model, time_limit_s=args.time_limit,
                      iterations=args.iterations, progress=progress)

@@ -170,7 +170,10 @@ def write_instance_toml(area_file: str | os.PathLike, launch_lonlat: tuple[float
     lines = (_header(area_file, va, name, launch_lonlat) + [""] + _area_lines(rel, va, layer, feature) + [""]
              + _sensor_lines(**sv) + [""] + _fleet_lines(**fv) + [""] + TAIL)
     text = "\n".join(lines) + "\n"
-    parse_instance(tomllib.loads(text), str(target))  # valid as written, or an InputError now
+    try:
+        parse_instance(tomllib.loads(text), str(target))  # valid as written, or an InputError now
+    except InputError as exc:  # the file is not written: name the flag that gave the value
+        raise InputError(str(exc).replace(f"{target}: key 'launch'", "--launch")) from None
     return text
 
 

@@ -63,7 +63,7 @@ class Fleet:
         if len(speeds) != m:
             if len(set(speeds)) > 1:
                 raise InputError(
-                    f"--uavs {m}: key 'fleet.speed_m_per_s' lists {len(speeds)} different speeds, one per UAV; "
+                    f"--uavs {m}: key 'fleet.speed_m_per_s' lists {len(speeds)} speeds, not all equal, one per UAV; "
                     f"give {m} speeds there, or --uavs {len(speeds)}."
                 )
             speeds = (speeds[0],) * m

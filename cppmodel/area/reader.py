@@ -215,7 +215,8 @@ def _targets(t: Table) -> tuple[Target, ...]:
     names = [x.name for x in targets]
     if len(set(names)) != len(names):  # the plan's target reports are keyed by name
         dup = sorted({n for n in names if names.count(n) > 1})
-        raise t.fail("targets.name", f"must be distinct (the plan reports each target by its name); {dup} repeated")
+        raise t.fail("targets.name", f"must be distinct (the plan reports each target by its name; one without a "
+                                     f"name is 'target N', N its place in the file); {dup} repeated")
     return tuple(targets)
 
 
@@ -273,8 +274,9 @@ def _project(inst: Instance, local_crs: str | None) -> Instance:
     pts = pts or [inst.launch]
     try:
         projector = Projector.for_points(inst.crs, pts, local_crs=local_crs)
-    except InputError as exc:
-        raise InputError(f"{inst.path}: {exc}") from None
+    except InputError as exc:  # the frame is chosen on the area's (or the rows') points
+        where = "area.polygon" if inst.polygon else ("rows" if inst.rows else "launch")
+        raise InputError(f"{inst.path}: key '{where}': {exc}") from None
 
     def loc(p, key: str):
         try:

@@ -280,8 +280,9 @@ def solve_milp(graph: Graph, solver: SolverConfig, *, instance: str = "", model:
     message = "; ".join([res.message] + notes)
     if own and status == "infeasible":
         return no_plan(status="no_solution", message="; ".join(
-            ["your model file is infeasible on this instance (stats.own_model_status), which says nothing of "
-             "eqs 3-9 (a shipped model or --method exact solves them): check your edits"] + notes), **common)
+            ["your model file is infeasible on this instance (stats.own_model_status); a model of your own says "
+             "nothing of eqs 3-9: --method exact or a shipped model tells whether the instance has a plan"] + notes),
+            **common)
     if res.status == "no_solution" and not res.failed and seqs0 is not None:  # stopped, and the model holds it
         return make_plan(graph, seqs0, status="feasible", message=f"{res.message}: the solver found no incumbent, "
                          f"so the plan is the warm start's ({source})" + "".join(f"; {n}" for n in notes), **common)

@@ -145,3 +145,12 @@ def test_a_footprint_that_agrees_with_eq1_is_kept(tmp_path):
     out = tmp_path / "x.toml"
     assert init(GEO / "sand_cay.geojson", "--launch", "114.4755,10.368", "-o", out, *args) == 0
     assert load_instance(out).sensor.footprint_m == pytest.approx(150.0)
+
+
+def test_a_far_launch_names_the_flag_not_a_key_of_a_file_never_written(tmp_path):
+    """--launch 2,300 km off (a sign slip): the sentence names --launch, and no instance file is written."""
+    area = tmp_path / "cay.geojson"
+    area.write_text((GEO / "sand_cay.geojson").read_text())
+    with pytest.raises(InputError, match=r"^--launch is 2,293 km from the area") as exc:
+        init(area, "--launch", "114.4755,-10.368")
+    assert "key 'launch'" not in str(exc.value) and not (tmp_path / "cay.toml").exists()

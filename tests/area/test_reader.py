@@ -107,7 +107,7 @@ def test_fleet_and_point_sentences_name_the_file_and_speak_the_files_language(tm
     a point with lat and lon swapped names its key (it named no file and no key)."""
     data = instance_dict()
     data["fleet"] = {"uavs": 2, "speed_m_per_s": [10.0, 15.0]}
-    with pytest.raises(InputError, match=r"^.*: --uavs 3: key 'fleet.speed_m_per_s' lists 2 different speeds"):
+    with pytest.raises(InputError, match=r"^.*: --uavs 3: key 'fleet.speed_m_per_s' lists 2 speeds, not all equal"):
         make_instance(data).with_fleet(3, None)
     data["fleet"] = {"uavs": 2, "speed_m_per_s": True}
     with pytest.raises(InputError, match="got true"):

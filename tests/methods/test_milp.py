@@ -423,6 +423,7 @@ def test_a_model_of_your_own_that_is_infeasible_says_so_and_not_that_the_instanc
     plan = pipeline.run(inst, "milp", Config(sections={"milp": {"model": str(path)}})).plan
     assert plan.status == "no_solution" and plan.stats["own_model_status"] == "infeasible"
     assert plan.message.startswith("your model file is infeasible on this instance") and not plan.has_routes
+    assert "tells whether the instance has a plan" in plan.message  # no claim that it has one
     assert pipeline.run(inst, "exact").plan.status == "optimal"
 
 

@@ -665,6 +665,14 @@ def test_hand_over_flips_or_hands_rows_and_keeps_targets_first():
     with pytest.raises(NoTaker) as stuck:
         hand_over(g, [[(0, False)], [(r, True)], [(3, False)]], PriorityRows((0, 3, r), (False, False, True), (1, 1, 1), 1))
     assert stuck.value.row == r
+    from cppmodel.plans.plan import make_plan
+    from cppmodel.sortieplan import in_sorties
+
+    for method, advised in (("fast", "--method priority-exact plans"), ("priority", "--method fast or priority-exact")):
+        plan = make_plan(replace(g, max_flight_time_min=None), [[(0, False)], [(r, True)], [(3, False)]],
+                         instance="t", method=method, solver=method)
+        out = in_sorties(plan, g, PriorityRows((0, 3, r), (False, False, True), (1, 1, 1), 1))
+        assert out.status == "no_solution" and f"target row {r}," in out.message and advised in out.message
 
 
 def test_infeasible_targets_are_named_not_the_battery():
