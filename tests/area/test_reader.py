@@ -241,7 +241,7 @@ def test_overlapping_holes_are_refused():
     ([{"name": "t", "priority": 1}], r"targets\[0\]\.position"),
     ([{"name": "t", "position": [500, 300], "priority": "first"}], r"targets\[0\]\.priority"),
     ([{"name": "t", "position": [500, 300], "priority": 1}, {"name": "t", "position": [600, 300], "priority": 2}],
-     r"targets\.name' must be distinct \(the plan reports each target by its name\); \['t'\] repeated"),
+     r"targets\.name' must be distinct \(the plan reports each target by its name; .*\); \['t'\] repeated"),
 ])
 def test_bad_targets(targets, key):
     """Targets need a position inside the area and a positive integer priority."""
