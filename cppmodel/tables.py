@@ -48,6 +48,8 @@ def _shown(v) -> str:
         return "true" if v else "false"
     if isinstance(v, (list, tuple)):
         return "[" + ", ".join(map(_shown, v)) + "]"
+    if isinstance(v, dict):  # an inline table
+        return "{" + ", ".join(f"{k} = {_shown(x)}" for k, x in v.items()) + "}"
     return repr(v)
 
 class Table:

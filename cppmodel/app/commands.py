@@ -112,13 +112,19 @@ def cmd_solve(args) -> int:
     progress = None if args.quiet else _progress
     given = [f"--{f}" for f in ("seed", "iterations") if getattr(args, f) is not None]
     chosen = registry.get(args.method)
-    if given and progress is not None and args.method != "auto" and not chosen.stochastic and chosen.kind != "milp":
+    if chosen.kind == "milp":  # milp takes no iterations; its seed steers only a warm start from fast (after the run)
+        given = [g for g in given if g == "--iterations"]
+    if given and progress is not None and args.method != "auto" and not chosen.stochastic:
         progress(f"{' and '.join(given)}: method {args.method} is not seeded, so {'they change' if len(given) > 1 else 'it changes'} "
                  "nothing (the seeded methods: fast, aco, gd, aco-priority, gd-priority; auto and milp's warm start "
                  "through fast)")
     with _stdout_on_stderr(args.json):  # stdout is the JSON's alone: a solver's log or Pyomo's warnings go aside
         result = run(inst, args.method, cfg, seed=args.seed or 0, model=args.model, time_limit_s=args.time_limit,
                      iterations=args.iterations, progress=progress)
+    start = result.plan.stats.get("warm_start")
+    if chosen.kind == "milp" and args.seed is not None and progress is not None and start != "fast":
+        progress(f"--seed: method {args.method} used it for nothing (its warm start: {start or 'none'}; only a warm "
+                 "start from fast is seeded)")
     d = plan_dict(result)
     if origin is not None and args.export:  # where the missions put the metric frame's (0, 0): export finds it
         from cppmodel.plans.planfile import with_checksum

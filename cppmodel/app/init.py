@@ -221,7 +221,10 @@ def _check_flags(args) -> None:
         below = hi is None or (v < hi if flag == "--overlap" else v <= hi)
         if not (math.isfinite(v) and above and below):
             low = f"{'at least' if lo_ok else 'above'} {lo:g}"
-            rng = low if hi is None else ("in [0, 1)" if flag == "--overlap" else f"from {lo:g} to {hi:,g}")
+            top = "" if hi is None else (f"{int(hi):,}" if float(hi).is_integer() else f"{hi:g}")
+            rng = low if hi is None else ("in [0, 1)" if flag == "--overlap" else
+                                          f"{'from ' + format(lo, 'g') if lo_ok else 'above ' + format(lo, 'g')} "
+                                          f"{'to' if lo_ok else 'and at most'} {top}")
             raise InputError(f"{flag} must be {'an integer' if whole else 'a number'} {rng}, got {v:g}.")
 
 

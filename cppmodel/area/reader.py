@@ -274,9 +274,11 @@ def _project(inst: Instance, local_crs: str | None) -> Instance:
     pts = pts or [inst.launch]
     try:
         projector = Projector.for_points(inst.crs, pts, local_crs=local_crs)
-    except InputError as exc:  # the frame is chosen on the area's (or the rows') points
-        where = "area.polygon" if inst.polygon else ("rows" if inst.rows else "launch")
-        raise InputError(f"{inst.path}: key '{where}': {exc}") from None
+    except InputError as exc:  # a bad crs or local_crs, or a point of the area (the rows) it cannot place
+        text = str(exc)
+        where = ("crs" if text.startswith("crs ") else "local_crs" if text.startswith("local_crs ") else
+                 "area.polygon" if inst.polygon else ("rows" if inst.rows else "launch"))
+        raise InputError(f"{inst.path}: key '{where}': {text}") from None
 
     def loc(p, key: str):
         try:

@@ -281,7 +281,8 @@ def solve_milp(graph: Graph, solver: SolverConfig, *, instance: str = "", model:
     if own and status == "infeasible":
         return no_plan(status="no_solution", message="; ".join(
             ["your model file is infeasible on this instance (stats.own_model_status); a model of your own says "
-             "nothing of eqs 3-9: --method exact or a shipped model tells whether the instance has a plan"] + notes),
+             f"nothing of eqs 3-9: --method {'priority-exact' if prio is not None else 'exact'} or a shipped model "
+             "tells whether the instance has a plan"] + notes),
             **common)
     if res.status == "no_solution" and not res.failed and seqs0 is not None:  # stopped, and the model holds it
         return make_plan(graph, seqs0, status="feasible", message=f"{res.message}: the solver found no incumbent, "

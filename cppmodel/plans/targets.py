@@ -99,9 +99,10 @@ def _first_fit(counts: list[int], cap: int) -> int:
 
 
 def _l2(counts: list[int], cap: int) -> int:
-    """Martello and Toth's lower bound L2 on the owners ``counts`` need (each at most ``cap``)."""
+    """Martello and Toth's lower bound L2 on the owners ``counts`` need (each at most ``cap``); its
+    value changes only where alpha is 0 or a count of at most cap / 2, so only those are tried."""
     best = math.ceil(sum(counts) / cap)
-    for a in range(0, cap // 2 + 1):
+    for a in {0} | {c for c in counts if c <= cap / 2}:
         j1 = [c for c in counts if c > cap - a]
         j2 = [c for c in counts if cap - a >= c > cap / 2]
         j3 = [c for c in counts if cap / 2 >= c >= a]
@@ -112,31 +113,34 @@ def _l2(counts: list[int], cap: int) -> int:
 
 def _packs(counts: list[int], cap: int, uavs: int) -> bool | None:
     """Whether ``counts`` (decreasing) pack into ``uavs`` owners of at most ``cap``: a depth-first
-    search over the owners' loads (sorted, so equal loads are one state), failed states
+    search whose state is how many owners carry each load 0..cap (owners of equal load are one
+    choice, and a state is cap + 1 numbers however many UAVs there are), failed states
     remembered; None past ``SHARE_NODES`` states. A loop, not recursion: a thousand target
     rows are a thousand levels."""
     failed: set[tuple[int, tuple[int, ...]]] = set()
-    stack = [(0, (0,) * uavs, 0)]  # (row, sorted loads, next owner load to try)
+    start = (uavs,) + (0,) * cap
+    stack = [(0, start, 0)]  # (row, owners per load, the least load still to try)
     visited = 0
     while stack:
-        i, loads, j = stack.pop()
+        i, per, low = stack.pop()
         if i == len(counts):
             return True
-        if j == 0:
-            if (i, loads) in failed:
+        if low == 0:
+            if (i, per) in failed:
                 continue
             visited += 1
             if visited > SHARE_NODES:
                 return None
-        seen = {loads[k] for k in range(j)}
-        k = next((k for k in range(j, uavs) if loads[k] + counts[i] <= cap and loads[k] not in seen), None)
-        if k is None:
-            failed.add((i, loads))
+        c = counts[i]
+        load = next((x for x in range(low, cap - c + 1) if per[x]), None)
+        if load is None:
+            failed.add((i, per))
             continue
-        stack.append((i, loads, k + 1))  # the next owner load for this row, after this one's subtree
-        nxt = list(loads)
-        nxt[k] += counts[i]
-        stack.append((i + 1, tuple(sorted(nxt)), 0))
+        stack.append((i, per, load + 1))  # the next load for this row, after this one's subtree
+        nxt = list(per)
+        nxt[load] -= 1
+        nxt[load + c] += 1
+        stack.append((i + 1, tuple(nxt), 0))
     return False
 
 

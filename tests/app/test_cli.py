@@ -329,6 +329,8 @@ def test_seed_or_iterations_for_a_method_that_is_not_seeded_is_said():
     seeded = cli("solve", INSTANCES / "hongxiu.toml", "--method", "exact", "--seed", "3", "--iterations", "5", "--json")
     assert seeded.returncode == 0 and "--seed and --iterations: method exact is not seeded" in seeded.stderr
     assert json.loads(seeded.stdout)["makespan_min"] == json.loads(plain.stdout)["makespan_min"]
-    for method in ("fast", "milp"):  # milp's warm start above 10 rows is fast's, with that seed
-        proc = cli("solve", INSTANCES / "hongxiu.toml", "--method", method, "--seed", "3")
-        assert proc.returncode == 0 and "not seeded" not in proc.stderr
+    fast = cli("solve", INSTANCES / "hongxiu.toml", "--method", "fast", "--seed", "3")
+    assert fast.returncode == 0 and "not seeded" not in fast.stderr and "for nothing" not in fast.stderr
+    milp = cli("solve", INSTANCES / "hongxiu.toml", "--method", "milp", "--seed", "3", "--iterations", "5")
+    assert milp.returncode == 0 and "--iterations: method milp is not seeded" in milp.stderr  # it takes none
+    assert "--seed: method milp used it for nothing (its warm start: none" in milp.stderr  # 5 rows: no fast start

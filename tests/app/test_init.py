@@ -127,6 +127,8 @@ def test_bad_launch_is_one_sentence(tmp_path, launch):
     (["--speed", "0"], "--speed must be a number from 0.01"),
     (["--overlap", "1"], "--overlap must be a number in [0, 1)"),
     (["--altitude", "-5"], "--altitude must be a number above 0"),
+    (["--footprint", "0"], "--footprint must be a number above 0 and at most 1,000,000, got 0"),  # was 'from 0 to 1e+06'
+    (["--speed", "2000"], "--speed must be a number from 0.01 to 1,000, got 2000"),
     (["--footprint", "100", "--sensor-width", "13.2", "--focal-length", "8.8", "--altitude", "100"],
      "--footprint 100 contradicts eq 1"),
 ])

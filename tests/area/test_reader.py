@@ -115,6 +115,9 @@ def test_fleet_and_point_sentences_name_the_file_and_speak_the_files_language(tm
     data["fleet"] = {"uavs": 2, "speed_m_per_s": [10.0]}
     with pytest.raises(InputError, match="lists 1 speed for 2 UAVs"):
         make_instance(data)
+    data["fleet"] = {"uavs": 2, "speed_m_per_s": [{"a": [True]}, "x"]}
+    with pytest.raises(InputError, match=r"speed_m_per_s\[0\]' must be a number, got \{a = \[true\]\}"):
+        make_instance(data)
     cay = (INSTANCES / "geo" / "sand_cay_lonlat.toml").read_text()
     for target, pattern in (("[114.5, 10.4]", r"key 'targets\[1\].position' \[114.5000000, 10.4000000\] must lie"),
                             ("[10.372, 114.48]", r"key 'targets\[1\].position' has the point \[10.372, 114.48\], which "
@@ -275,3 +278,19 @@ def test_absurd_numbers_are_refused_by_name(patch, key):
     naming the key, before the arithmetic over- or underflows (it raised ZeroDivisionError, MemoryError)."""
     with pytest.raises(InputError, match=re.escape(f"key '{key}'")):
         parse_instance(instance_dict(**patch), "x.toml")
+
+
+@pytest.mark.parametrize("key, value, said", [("crs", "EPSG:99999", "key 'crs': crs 'EPSG:99999' is not"),
+                                              ("local_crs", "EPSG:4326", "key 'local_crs': local_crs 'EPSG:4326' is not")])
+def test_a_bad_crs_is_named_as_the_crs_not_the_polygon(tmp_path, key, value, said):
+    """A crs pyproj does not know, or a local_crs not in metres: the key named is that one (the frame's
+    sentence had put every error on area.polygon)."""
+    text = (INSTANCES / "geo" / "sand_cay_lonlat.toml").read_text()
+    line = f'{key} = "{value}"'
+    text = "\n".join(line if ln.startswith(f"{key} =") else ln for ln in text.splitlines())
+    if line not in text:
+        text = line + "\n" + text
+    path = tmp_path / "cay.toml"
+    path.write_text(text + "\n")
+    with pytest.raises(InputError, match=re.escape(said)):
+        load_instance(path)

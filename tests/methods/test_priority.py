@@ -256,6 +256,8 @@ def test_unshareable_is_quick_and_right_where_a_plain_search_explodes():
     assert "cannot share" in unshareable(prio([3] * 25, 10), 8)
     assert unshareable(prio([3] * 24, 10), 8) is None
     assert unshareable(prio([1] * 1200, 3), 400) is None and "cannot share" in unshareable(prio([1] * 1200, 3), 399)
+    assert unshareable(prio([9] * 6000, 20), 2820) is None  # undecided within its states: the methods answer
+    assert "cannot share" in unshareable(prio([10] * 20000, 10000), 19)  # (a state per UAV had taken 1.1 GB)
 
     def packs(counts, cap, uavs):
         @functools.lru_cache(None)
