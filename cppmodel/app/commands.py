@@ -110,21 +110,11 @@ def cmd_solve(args) -> int:
         outputs.export_preflight(args, inst, origin)
     outputs.names_fit(args, inst)
     progress = None if args.quiet else _progress
-    given = [f"--{f}" for f in ("seed", "iterations") if getattr(args, f) is not None]
-    chosen = registry.get(args.method)
-    if chosen.kind == "milp":  # milp takes no iterations; its seed steers only a warm start from fast (after the run)
-        given = [g for g in given if g == "--iterations"]
-    if given and progress is not None and args.method != "auto" and not chosen.stochastic:
-        progress(f"{' and '.join(given)}: method {args.method} is not seeded, so {'they change' if len(given) > 1 else 'it changes'} "
-                 "nothing (the seeded methods: fast, aco, gd, aco-priority, gd-priority; auto and milp's warm start "
-                 "through fast)")
+    _unseeded(args, registry.get(args.method), progress)
     with _stdout_on_stderr(args.json):  # stdout is the JSON's alone: a solver's log or Pyomo's warnings go aside
         result = run(inst, args.method, cfg, seed=args.seed or 0, model=args.model, time_limit_s=args.time_limit,
                      iterations=args.iterations, progress=progress)
-    start = result.plan.stats.get("warm_start")
-    if chosen.kind == "milp" and args.seed is not None and progress is not None and start != "fast":
-        progress(f"--seed: method {args.method} used it for nothing (its warm start: {start or 'none'}; only a warm "
-                 "start from fast is seeded)")
+    _unseeded(args, registry.get(args.method), progress, result.plan)
     d = plan_dict(result)
     if origin is not None and args.export:  # where the missions put the metric frame's (0, 0): export finds it
         from cppmodel.plans.planfile import with_checksum
@@ -159,6 +149,27 @@ def _stdout_on_stderr(on: bool):
         sys.stdout.flush()
         os.dup2(saved, fd)
         os.close(saved)
+
+
+def _unseeded(args, method, progress, plan=None) -> None:
+    """Say on stderr that ``--seed``/``--iterations`` changed nothing, where the method takes no seed.
+
+    Before the run (``plan`` None): the methods that are not seeded, and ``--iterations`` for a
+    MILP, which takes none. After it: ``--seed`` for a MILP whose warm start was not ``fast``'s,
+    the one seeded part of a MILP run.
+    """
+    if progress is None or method.stochastic or method.name == "auto":
+        return
+    if plan is None:
+        given = [f"--{f}" for f in ("seed", "iterations") if getattr(args, f) is not None
+                 and (method.kind != "milp" or f == "iterations")]
+        if given:
+            progress(f"{' and '.join(given)}: method {method.name} is not seeded, so "
+                     f"{'they change' if len(given) > 1 else 'it changes'} nothing (the seeded methods: fast, aco, "
+                     "gd, aco-priority, gd-priority; auto and milp's warm start through fast)")
+    elif method.kind == "milp" and args.seed is not None and plan.stats.get("warm_start") != "fast":
+        progress(f"--seed: method {method.name} used it for nothing (its warm start: "
+                 f"{plan.stats.get('warm_start') or 'none'}; only a warm start from fast is seeded)")
 
 
 def cmd_evaluate(args) -> int:
