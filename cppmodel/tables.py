@@ -41,7 +41,6 @@ def read_toml(path: str | Path, what: str = "instance") -> dict:
         raise InputError(f"{path}: not valid TOML ({exc}).") from None
 
 
-
 def _shown(v) -> str:
     """A value as the file wrote it: TOML's ``true``/``false`` for booleans, else Python's repr."""
     if isinstance(v, bool):
@@ -51,6 +50,7 @@ def _shown(v) -> str:
     if isinstance(v, dict):  # an inline table
         return "{" + ", ".join(f"{k} = {_shown(x)}" for k, x in v.items()) + "}"
     return repr(v)
+
 
 class Table:
     """Typed, checked access to one table of a file.

@@ -62,11 +62,8 @@ def validate_area(inst: Instance) -> None:
         raise InputError(f"{inst.path}: key 'area.holes' must not overlap one another ({explain_validity(poly)}).")
     for i, t in enumerate(inst.targets):
         if not poly.buffer(1e-6).contains(ShPoint(t.position)):
-            x, y = inst.to_output([t.position])[0]  # as the file gives it, not in the planning frame's metres
-            at = f"[{x:.7f}, {y:.7f}]" if inst.crs is not None else f"[{x!r}, {y!r}]"
-            raise InputError(
-                f"{inst.path}: key 'targets[{i}].position' {at} must lie inside the area (and not in a hole)."
-            )
+            raise InputError(f"{inst.path}: key 'targets[{i}].position' {inst.quote(t.position)} must lie inside "
+                             "the area (and not in a hole).")
 
 
 def generate_rows(inst: Instance, deadline: float | None = None) -> Sweep:

@@ -156,6 +156,14 @@ class Instance:
         except InputError as exc:  # a fleet that lists its speeds: name the file
             raise InputError(f"{self.path}: {exc}") from None
 
+    def quote(self, p, places: int | None = None) -> str:
+        """A planning-frame point as a sentence quotes it, in the instance's own coordinates:
+        lon/lat to 1e-7 degrees (about 1 cm), metres to ``places`` decimals or as written."""
+        x, y = self.to_output([p])[0]
+        if self.crs is not None:
+            return f"[{x:.7f}, {y:.7f}]"
+        return f"[{x:.{places}f}, {y:.{places}f}]" if places is not None else f"[{x!r}, {y!r}]"
+
     def to_output(self, points: Any) -> list[list[float]]:
         """Planning coordinates -> the instance's own coordinates (identity without a crs)."""
         pts = [(float(x), float(y)) for x, y in points]

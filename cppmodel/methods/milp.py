@@ -273,12 +273,11 @@ def solve_milp(graph: Graph, solver: SolverConfig, *, instance: str = "", model:
         stats["own_model_status"], status = status, "feasible"
         notes.append("a model file of your own: the solver's status and bound are its model's (stats), and the "
                      "plan is timed and bounded for eqs 3-9")
-    if own and status == "infeasible":  # the edit's infeasibility, not the instance's: no plan found
-        stats["own_model_status"] = status
     common = dict(instance=instance, method=method, bound_min=bound, solve_seconds=res.seconds,
                   solver=solver.name, stats=stats)
     message = "; ".join([res.message] + notes)
-    if own and status == "infeasible":
+    if own and status == "infeasible":  # the edit's infeasibility, not the instance's: no plan found
+        stats["own_model_status"] = status  # (common holds this stats dict)
         return no_plan(status="no_solution", message="; ".join(
             ["your model file is infeasible on this instance (stats.own_model_status); a model of your own says "
              f"nothing of eqs 3-9: --method {'priority-exact' if prio is not None else 'exact'} or a shipped model "

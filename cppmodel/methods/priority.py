@@ -45,7 +45,7 @@ from cppmodel.routing.decompose import (class_tables, decompose, fleet_groups, i
 from cppmodel.graph import Graph
 from cppmodel.modeling.solvers import solve
 from cppmodel.plans.plan import Plan, make_plan, no_plan
-from cppmodel.plans.targets import PriorityRows
+from cppmodel.plans.targets import PriorityRows, unshareable
 from cppmodel.routing.heldkarp import HeldKarp
 from cppmodel.routing.regions import region_parts
 from cppmodel.routing.sweeps import LazyTimes
@@ -190,25 +190,29 @@ def all_blocks(n_rows: int) -> list[range]:
     return [range(a, b) for a in range(n_rows) for b in range(a + 1, n_rows + 1)]
 
 
+def _why_no_regions(graph: Graph, prio: PriorityRows | None) -> tuple[str, str]:
+    """The status and sentence when no decomposition exists: ``infeasible`` where no owners can share
+    the targets at all (:func:`~cppmodel.plans.targets.unshareable`, which the pipeline asks first),
+    else ``no_solution``: these regions of consecutive rows found none, and another method may."""
+    why = unshareable(prio, graph.uavs)
+    if why:
+        return "infeasible", why
+    if prio is not None and prio.max_per_uav is not None:
+        limit = " and keeps the flight-time limit" if graph.max_flight_time_min else ""
+        return "no_solution", (f"priority: no decomposition into {graph.uavs} regions of consecutive rows gives each "
+                               f"UAV at most {prio.max_per_uav} targets{limit}; the targets can be shared otherwise: "
+                               "--method fast plans without regions.")
+    if graph.max_flight_time_min is not None:
+        return "no_solution", (f"priority: no decomposition keeps every UAV within max_flight_time_min = "
+                               f"{graph.max_flight_time_min:g}; --method fast plans without regions.")
+    return "no_solution", "no decomposition exists"
+
+
 def _plan(graph: Graph, prio: PriorityRows | None, blocks, max_rows: int, t0: float, instance: str,
           solver: str, note: str, stats: dict) -> Plan:
     """The plan of regions ``(first row, stop row, UAV 0-based)``, each by its cheaper way; or why none."""
     if not blocks:
-        why = "no decomposition exists"
-        over = [(r, n) for r, n in zip(prio.rows, prio.counts) if prio.max_per_uav is not None
-                and n > prio.max_per_uav] if prio is not None else []
-        status = "no_solution"  # this method's regions found none; another method may
-        if over:
-            why = (f"row {over[0][0]} holds {over[0][1]} targets, more than priority.max_targets_per_uav = "
-                   f"{prio.max_per_uav}, so no UAV may own it; raise the cap.")
-            status = "infeasible"
-        elif prio is not None and prio.max_per_uav is not None:
-            why = (f"priority: no decomposition into {graph.uavs} regions of consecutive rows gives each UAV at "
-                   f"most {prio.max_per_uav} targets{' and keeps the flight-time limit' if graph.max_flight_time_min else ''}"
-                   "; the targets can be shared otherwise: --method fast plans without regions.")
-        elif graph.max_flight_time_min is not None:
-            why = (f"priority: no decomposition keeps every UAV within max_flight_time_min = "
-                   f"{graph.max_flight_time_min:g}; --method fast plans without regions.")
+        status, why = _why_no_regions(graph, prio)
         return no_plan(instance=instance, method="priority", status=status, message=why,
                        solve_seconds=time.perf_counter() - t0, solver=solver, stats=stats)
     small = graph.n_rows <= max_rows

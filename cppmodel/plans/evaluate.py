@@ -71,11 +71,7 @@ def evaluate(inst: Instance, data: dict, *, operators: int | None = None, tolera
         routes.append(_timed(k, pts, graph, speeds[min(k, len(speeds)) - 1] * 60.0, tolerance_m))
     makespan = max(u.time_min for u in routes)
     plan = Plan(inst.name, "evaluate", "feasible", makespan, None, None, 0.0, tuple(routes))
-    def where(p) -> str:  # in the instance's own coordinates, as the plan gives them
-        x, y = inst.to_output([p])[0]
-        return f"[{x:.7f}, {y:.7f}]" if inst.crs is not None else f"[{x:.2f}, {y:.2f}]"
-
-    problems = plan_problems(plan, graph, tol_m=tolerance_m, where=where)
+    problems = plan_problems(plan, graph, tol_m=tolerance_m, where=lambda p: inst.quote(p, places=2))
     notes += _stated(data, makespan, routes, data.get("operators", o) == o)
     targets = () if problems or not inst.targets else target_reports(  # on the rows' own ends
         inst, rows, graph, _snapped(plan, graph, tolerance_m), inst.target_rule,
