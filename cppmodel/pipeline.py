@@ -105,9 +105,11 @@ def run(inst: Instance, method: str, cfg: Config | None = None, *, seed: int = 0
         if limit_s is not None:
             deadline = max(started + (budget.wall_s or 0.0), time.perf_counter() + METHOD_SHARE * limit_s)
         counted = lower_bound(graph, problem.prio, cfg.limits.flyable_sets, deadline)  # once, for both cuts
+        cut_at = time.perf_counter()
         one_battery, plan = plan, in_sorties(plan, graph, problem.prio, counted)
         if m.name in SORTIE_FLEET_METHODS and plan.has_routes:
-            plan = _sortie_stages(plan, one_battery, problem, graph, cfg, budget, started, seed, counted, limit_s)
+            plan = _sortie_stages(plan, one_battery, problem, graph, cfg, budget, started, seed, counted, limit_s,
+                                  time.perf_counter() - cut_at)
         if stopped_by_time(graph):
             said = (f"the time limit of {limit_s:g} s stopped the listing of the row sets one battery flies, which the "
                     + ("flyable-set bound and the set partition need" if m.name in SORTIE_FLEET_METHODS
@@ -128,12 +130,20 @@ def run(inst: Instance, method: str, cfg: Config | None = None, *, seed: int = 0
 
 
 def _sortie_stages(plan: Plan, one_battery: Plan, problem: Problem, graph: Graph, cfg: Config, budget: Budget,
-                   started: float, seed: int, counted, limit_s: float | None = None) -> Plan:
+                   started: float, seed: int, counted, limit_s: float | None = None, cut_s: float = 0.0) -> Plan:
     """``fast``'s and ``auto``'s plan in sorties improved by the fleet of sorties and the set partition,
     within what is left of the run's one time limit (``started``: when the method began); a stage
-    the limit leaves no time for is skipped, and the plan says so."""
+    the limit leaves no time for is skipped, and the plan says so.
+
+    The fleet of sorties' plans are cut into sorties after its search, as the method's plan was
+    (in ``cut_s`` seconds; on 1,000 rows a quarter of a second): its search has what is left
+    less that much per candidate (two with targets), so the cuts too end within the limit.
+    """
     skipped = "to plan each sortie as a UAV of its own or to choose among the row sets one battery flies"
     rest = budget.left(started)
+    if rest is not None and rest.wall_s is not None:
+        keep = cut_s * (2 if problem.prio is not None else 1)
+        rest = Budget(rest.wall_s - keep, rest.iterations) if rest.wall_s > keep else None
     if rest is not None:
         plan = sortie_fleet(plan, one_battery, problem, graph, cfg, rest, seed, counted)
         skipped, rest = "to choose among the row sets one battery flies", budget.left(started)

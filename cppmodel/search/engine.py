@@ -89,7 +89,8 @@ class Search:
     def pairs(self, rounds: int = 3) -> None:
         """Re-split neighbouring pairs of routes (:mod:`cppmodel.search.window`) in up to ``rounds``
         passes over the row orders in ``self.ranks``; a pair that failed is tried again only once
-        one of its routes has changed."""
+        one of its routes has changed. They stop at the wall limit (on 1,000 rows a pass takes
+        a few tenths of a second)."""
         if not self.p.window:
             return
         failed = set()
@@ -97,6 +98,8 @@ class Search:
             found = False
             for n, rank in enumerate(self.ranks):
                 for a, b in neighbour_pairs(self.s, rank):
+                    if self.clock.expired():
+                        return
                     tag = (n, tuple(self.s.r[a]), tuple(self.s.r[b]))
                     if tag in failed:
                         continue

@@ -139,6 +139,21 @@ def test_large_area_runs():
     assert plan.makespan_min <= solve_serpentine(g).makespan_min + 1e-9
 
 
+def test_the_pair_re_splits_stop_at_the_wall_limit():
+    """A spent wall limit stops the neighbouring pairs' re-splits too (on 1,000 rows a pass had run a
+    few tenths of a second past the limit): no pair move, the limit said, the plan valid."""
+    from cppmodel.budget import Budget
+
+    rng = np.random.default_rng(1)
+    y = 75.0 + 150.0 * np.arange(400)
+    x0, x1 = rng.uniform(0, 300, y.size), rng.uniform(2000, 2600, y.size)
+    rows = [((a, b), (c, b)) for a, b, c in zip(x0.tolist(), y.tolist(), x1.tolist())]
+    g = graph_of(rows_instance(rows, uavs=10, operators=2, launch=(-300.0, -300.0)))
+    spent = solve_fast(g, clock=Budget(1e-9).start())
+    assert spent.stats["pair_moves"] == 0 and spent.stats["wall_limit_hit"] and plan_problems(spent, g) == []
+    assert solve_fast(g, params=QUICK).stats["pair_moves"] > 0  # where the limit does not stop them
+
+
 # ---------------------------------------------------------------------------- building blocks
 @pytest.mark.parametrize("seed", [0, 1, 6])
 def test_move_evaluations_match_rebuilt_routes(seed):

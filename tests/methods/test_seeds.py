@@ -92,6 +92,26 @@ def test_sortie_stages_share_the_time_limit(monkeypatch):
     assert len(seen) == 1 and 0 < seen[0].wall_s < 30.0
 
 
+def test_the_fleet_of_sorties_leaves_time_for_its_cut(monkeypatch):
+    """The fleet of sorties' plan is cut into sorties after its search, as the method's was: its search
+    has what is left of the limit less the time that cut took, and none when the cut would not fit."""
+    import cppmodel.pipeline as pipeline
+    import cppmodel.sortieplan as sortieplan
+    from plans.test_sorties import _battery_instance
+
+    inst = _battery_instance(3)
+    seen, cuts = [], []
+    real_fleet, real_stages = sortieplan.sortie_fleet, pipeline._sortie_stages
+    monkeypatch.setattr(pipeline, "sortie_fleet", lambda *a: seen.append(a[5]) or real_fleet(*a))
+    monkeypatch.setattr(pipeline, "_sortie_stages", lambda *a: cuts.append(a[-1]) or real_stages(*a[:-1], 7.5))
+    run(inst, "fast", time_limit_s=30.0)
+    assert len(cuts) == 1 and cuts[0] > 0 and len(seen) == 1 and 0 < seen[0].wall_s < 30.0 - 7.5
+    seen.clear()
+    monkeypatch.setattr(pipeline, "_sortie_stages", lambda *a: real_stages(*a[:-1], 1e6))
+    r = run(inst, "fast", time_limit_s=30.0)
+    assert seen == [] and "the time limit of 30 s left no time to plan each sortie as a UAV of its own" in r.plan.message
+
+
 def test_the_flyable_set_listing_keeps_to_the_time_limit():
     """With battery swaps the listing of the row sets one battery flies (the flyable-set bound, the set
     partition) stops at the run's time limit: the plan passes the checker, its bound is still below it,
