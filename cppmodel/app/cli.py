@@ -8,7 +8,9 @@ whole or not at all. Bad input of any kind is one sentence on stderr and exit st
 from __future__ import annotations
 
 import argparse
+import signal
 import sys
+import threading
 
 from cppmodel.app import commands
 from cppmodel.errors import InputError, PlanError, PlanRejected
@@ -152,8 +154,27 @@ def _glue_points(argv: list[str]) -> list[str]:
     return out
 
 
+class Terminated(KeyboardInterrupt):
+    """SIGTERM (``kill``, a batch system's stop), raised in the main thread as Ctrl-C is, so that the
+    same clean stop follows (a campaign's cluster closed, nothing half-written); exit 143."""
+
+
+def _terminated(signum, frame) -> None:
+    raise Terminated()
+
+
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(_glue_points(sys.argv[1:] if argv is None else list(argv)))
+    on_main = threading.current_thread() is threading.main_thread()
+    before = signal.signal(signal.SIGTERM, _terminated) if on_main else None
+    try:
+        return _run(args)
+    finally:
+        if on_main:
+            signal.signal(signal.SIGTERM, before)
+
+
+def _run(args: argparse.Namespace) -> int:
     try:
         return args.func(args)
     except InputError as exc:
@@ -165,6 +186,9 @@ def main(argv: list[str] | None = None) -> int:
     except PlanError as exc:
         print(f"cppmodel: internal error, a plan failed the checker: {exc}", file=sys.stderr)
         return 3
+    except Terminated:
+        print("cppmodel: terminated (SIGTERM).", file=sys.stderr)
+        return 143
     except KeyboardInterrupt:
         print("cppmodel: interrupted (Ctrl-C).", file=sys.stderr)
         return 130

@@ -169,8 +169,8 @@ def _instance(am, data: dict, model: str):
     except Exception as exc:  # noqa: BLE001 - an edited model that does not fit the data
         cause = exc
         while cause is not None:  # Pyomo wraps a Ctrl-C while it builds: that is no bad model
-            if isinstance(cause, KeyboardInterrupt):
-                raise KeyboardInterrupt from None
+            if isinstance(cause, KeyboardInterrupt):  # Ctrl-C, or the CLI's SIGTERM
+                raise cause from None
             cause = cause.__cause__ or cause.__context__
         first = str(exc).strip().splitlines()[0] if str(exc).strip() else ""
         raise InputError(f"model '{model}' does not accept cppmodel's data ({type(exc).__name__}: {first}).") from None

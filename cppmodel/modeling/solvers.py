@@ -160,7 +160,7 @@ def _solve_highs(m, cfg: SolverConfig, warm_start: bool) -> SolveResult:
         return SolveResult("no_solution", None, None, None, time.perf_counter() - t0, None,
                            f"HiGHS failed: {exc}", failed=True)
     if interrupted["hit"]:
-        raise KeyboardInterrupt  # the user stopped it: exit 130, nothing written
+        raise interrupted["hit"]  # the user stopped it (Ctrl-C: exit 130, SIGTERM: 143), nothing written
     secs = time.perf_counter() - t0
     obj, bound = res.best_feasible_objective, res.best_objective_bound
     if bound is not None and not math.isfinite(bound):
@@ -201,8 +201,8 @@ def _interruptible(sm) -> dict:
                 done, status = sm.wait(0.1)
                 if done:
                     return status
-            except KeyboardInterrupt:
-                state["hit"] = True
+            except KeyboardInterrupt as exc:  # Ctrl-C, or the CLI's SIGTERM
+                state["hit"] = exc
                 sm.cancelSolve()
 
     sm.run = run
