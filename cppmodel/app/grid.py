@@ -9,6 +9,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from cppmodel.area.model import MAX_UAVS
 from cppmodel.errors import InputError
 from cppmodel.methods import registry
 from cppmodel.methods.registry import NAMES
@@ -29,15 +30,17 @@ def default_grid() -> Path:
 
 def _methods(t: Table, key: str, default: list[str]) -> list[str]:
     value = t.get(key, default)
-    if not isinstance(value, list) or not value or any(m not in NAMES for m in value):
-        raise t.fail(key, f"must be a list of methods from {', '.join(NAMES)}")
+    unknown = [m for m in value if m not in NAMES] if isinstance(value, list) else []
+    if not isinstance(value, list) or not value or unknown:
+        got = f"{unknown[0]!r} is none" if unknown else f"got {value!r}"
+        raise t.fail(key, f"must be a list of methods from {', '.join(NAMES)} ({got})")
     return list(value)
 
 
 def _fleet(t: Table, key: str, uavs, operators) -> tuple[int, int]:
-    ok = all(isinstance(v, int) and not isinstance(v, bool) and v >= 1 for v in (uavs, operators))
+    ok = all(isinstance(v, int) and not isinstance(v, bool) and 1 <= v <= MAX_UAVS for v in (uavs, operators))
     if not ok:
-        raise t.fail(key, "needs uavs and operators as positive integers")
+        raise t.fail(key, f"needs uavs and operators as integers from 1 to {MAX_UAVS:,}")
     return uavs, operators
 
 
@@ -114,16 +117,27 @@ def load_grid(path: str | Path, default_baseline: str | None = "priority") -> di
     g = Table(read_toml(path, "grid"), str(path)).only(("methods", "seeds", "baseline", "fleets", "sweep", "islands"))
     methods = _methods(g, "methods", ["priority", "coverage"])
     seeds = g.get("seeds", [0])
-    if not isinstance(seeds, list) or not all(isinstance(s, int) and not isinstance(s, bool) and s >= 0 for s in seeds):
-        raise g.fail("seeds", "must be a list of non-negative integers")
+    if not isinstance(seeds, list) or not seeds or not all(isinstance(s, int) and not isinstance(s, bool) and s >= 0
+                                                           for s in seeds):
+        raise g.fail("seeds", "must be a non-empty list of non-negative integers")
     baseline = g.get("baseline", default_baseline)
     if baseline is not None and baseline not in NAMES:
         raise g.fail("baseline", f"must be a method from {', '.join(NAMES)}")
     runs = _runs(g, methods)
+    sweep = g.sub("sweep")
+    if "methods" in g and not g.tables("fleets", "") and sweep is not None and "methods" in sweep:
+        raise g.fail("methods", "applies to [[fleets]], and the grid has none: [sweep] runs its own methods; "
+                                "move these into sweep.methods, or add [[fleets]]")
     islands = g.get("islands")
     if not isinstance(islands, list) or not islands:
         raise g.fail("islands", "must list at least one [[islands]] table")
     isl = [_island(path, i, t) for i, t in enumerate(g.tables("islands", ""))]
+    seen: dict[Path, int] = {}
+    for i, one in enumerate(isl):
+        j = seen.setdefault(Path(one["instance"]).resolve(), i)
+        if j != i:  # the same runs twice over, which a campaign runs once: one name would vanish
+            raise g.fail(f"islands[{i}]", f"names the instance file of islands[{j}] ({isl[j]['name']!r}) again; "
+                                          "list each file once")
     merged: dict[tuple[int, int], list[str]] = {}
     for u, o, ms in runs:
         cur = merged.setdefault((u, o), [])

@@ -306,6 +306,11 @@ def test_reproduce_grid_expands_to_its_runs():
     ('[[families]]\nname = "f"\nsizes = [0]', "families[0].sizes"),
     ('[[families]]\nname = "f"\nsizes = [3]\nvertices = 2', "families[0].vertices"),
     ('[[families]]\nname = "f"\nsizes = [3]\ngenerator = "star"', "families[0].generator"),
+    ('[[families]]\nname = "f"\nsizes = [30000]', "families[0].sizes"),  # over [limits] max_rows: error rows
+    ("seeds = []", "seeds"),  # "the grid gives no task", naming no key
+    ("[[fleets]]\nuavs = 100000", "fleets[0]"),  # every task an error row naming --uavs
+    ('[sweep]\nuavs = [2]\nmethods = ["uniform"]', "methods"),  # exact ran nowhere, silently
+    (f'[[islands]]\nname = "b"\ninstance = "{DATA / "tiny_rows3.toml"}"', "islands[1]"),  # "b" vanished
 ])
 def test_bad_grid(tmp_path, extra, key):
     """A bad grid key fails before any work, in one sentence naming the file and the key."""
@@ -340,7 +345,7 @@ def test_a_bad_family_writes_no_instance(tmp_path):
 
     g = Table({"families": [{"name": "cv", "sizes": [3]}, {"name": "cv", "sizes": [3]}]}, "g.toml")
     with pytest.raises(InputError, match="distinct name"):
-        _families(g, tmp_path)
+        _families(g, tmp_path, 20_000)
     assert not (tmp_path / "instances").exists()
 
 

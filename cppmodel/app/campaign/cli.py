@@ -35,8 +35,7 @@ def add_bench_parser(subparsers) -> argparse.ArgumentParser:
 
 def cmd_bench(args: argparse.Namespace) -> int:
     """``cppmodel bench``: run a campaign (then report on it), or only report."""
-    from cppmodel.app.campaign.engine import run_campaign
-    from cppmodel.app.campaign.grid import expand_grid
+    from cppmodel.app.campaign.engine import check_flags, run_campaign
     from cppmodel.app.campaign.report import report
     from cppmodel.app.io import check_output_dir
 
@@ -50,10 +49,28 @@ def cmd_bench(args: argparse.Namespace) -> int:
     if args.seed is not None and args.seed < 0:
         raise InputError(f"--seed must be a non-negative integer, got {args.seed}.")
     check_output_dir(args.out, "--out")
-    tasks = expand_grid(args.grid, args.out, config=args.config, seeds=None if args.seed is None else [args.seed])
-    run_campaign(tasks, args.out, workers=args.workers, scheduler=args.scheduler, quiet=args.quiet,
-                 timeout_s=args.timeout, retry=tuple(args.retry))
+    check_flags(args.workers, args.timeout, tuple(args.retry))
+    tasks = _expanded(args)
+    frame = run_campaign(tasks, args.out, workers=args.workers, scheduler=args.scheduler, quiet=args.quiet,
+                         timeout_s=args.timeout, retry=tuple(args.retry))
     paths = report(args.out)
     if not args.quiet:
         print(Path(paths[1]).read_text(encoding="utf-8") + "\n".join(str(p) for p in paths))
-    return 0
+    return 1 if frame.attrs.get("lost") or frame.status.isin(FAILED).any() else 0
+
+
+def _expanded(args: argparse.Namespace) -> list:
+    """The grid's tasks; a bad grid leaves no campaign folder behind where there was none (its
+    ``[[families]]`` write their instances into it as they are expanded)."""
+    import shutil
+
+    from cppmodel.app.campaign.grid import expand_grid
+
+    out = Path(args.out)
+    existed = out.exists()
+    try:
+        return expand_grid(args.grid, out, config=args.config, seeds=None if args.seed is None else [args.seed])
+    except InputError:
+        if not existed and out.is_dir():
+            shutil.rmtree(out)
+        raise

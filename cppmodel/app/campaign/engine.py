@@ -30,7 +30,8 @@ from typing import Any, Callable, Iterator
 
 import pandas as pd
 
-from cppmodel.app.campaign.task import COLUMNS, FAILED, Task, contents, library, named_paths, task_key
+from cppmodel.app.campaign.task import (COLUMNS, FAILED, Task, code_sha256, contents, library, named_paths,
+                                        task_key)
 from cppmodel.app.campaign.worker import failure_row, one_line, worker_problem, run_task
 from cppmodel.errors import InputError
 
@@ -62,19 +63,64 @@ def run_campaign(tasks: list[Task], out_dir: str | os.PathLike[str], *, workers:
     runner : callable
         ``runner(task, instance_bytes, timeout_s) -> dict``, on a worker (:func:`run_task`).
     """
+    check_flags(workers, timeout_s, retry)
+    out = Path(out_dir)
+    with _only_client(out):
+        return _campaign(tasks, out, workers, scheduler, quiet, timeout_s, retry, runner)
+
+
+def check_flags(workers: int | None, timeout_s: float | None, retry: tuple[str, ...]) -> None:
+    """``--workers``, ``--timeout`` and ``--retry`` checked, in one sentence each (before any work)."""
     if timeout_s is not None and not 0 < timeout_s < float("inf"):
         raise InputError(f"--timeout must be a positive number of seconds, got {timeout_s}.")
     if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int) or workers < 1):
         raise InputError(f"--workers must be a positive integer, got {workers!r}.")
     if not set(retry) <= set(FAILED):
         raise InputError(f"--retry takes statuses from {', '.join(FAILED)}, got {', '.join(retry)}.")
-    out = Path(out_dir)
+
+
+@contextmanager
+def _only_client(out: Path) -> Iterator[None]:
+    """Hold ``out/.lock`` while the campaign runs: a second client on the same folder is refused in one
+    sentence (both would run every task). The lock is the kernel's (``flock``): a client killed,
+    even by SIGKILL, leaves none behind. Without ``fcntl`` (Windows) nothing is locked."""
+    try:
+        import fcntl
+    except ImportError:
+        yield
+        return
+    created = not out.exists()
+    out.mkdir(parents=True, exist_ok=True)
+    with open(out / ".lock", "a+", encoding="utf-8") as f:
+        try:
+            fcntl.flock(f, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError:
+            f.seek(0)
+            who = f.read().strip()
+            raise InputError(f"{out}: another client runs this campaign now{f' (process {who})' if who else ''}; "
+                             "wait for it to end, or stop it, then run this command again (it resumes).") from None
+        f.seek(0)
+        f.truncate()
+        f.write(f"{os.getpid()}\n")
+        f.flush()
+        try:
+            yield
+        finally:
+            if created and [q.name for q in out.iterdir()] == [".lock"]:  # nothing ran: no folder left behind
+                (out / ".lock").unlink()
+                out.rmdir()
+            fcntl.flock(f, fcntl.LOCK_UN)
+
+
+def _campaign(tasks: list[Task], out: Path, workers: int | None, scheduler: str | None, quiet: bool,
+              timeout_s: float | None, retry: tuple[str, ...], runner: Callable[..., dict]) -> pd.DataFrame:
     blobs = {p: _read(p) for p in dict.fromkeys(t.path for t in tasks)}
     keyed = {}
     for t in tasks:
         keyed.setdefault(task_key(t, blobs[t.path]), t)
     todo = [(k, t) for k, t in keyed.items() if not _done(out / "tasks" / f"{k}.json", retry)]
     manifest = lambda: library().write_json(out / "campaign.json", {"cppmodel": version("cppmodel"),  # noqa: E731
+                                                                    "code_sha256": code_sha256(),
                                                                     "keys": list(keyed)})
     say = (lambda line: None) if quiet else (lambda line: print(line, file=sys.stderr, flush=True))
     say(f"campaign: {len(keyed)} tasks, {len(keyed) - len(todo)} done already, {len(todo)} to run")
@@ -90,6 +136,7 @@ def run_campaign(tasks: list[Task], out_dir: str | os.PathLike[str], *, workers:
     note = (f"; {lost} lost by the cluster: run again to resume" if lost else "") + (
         f"; failed: {failed} (--retry STATUS runs them again)" if failed else "")
     say(f"{len(todo) - lost} tasks run in {time.perf_counter() - t0:.1f} s{note}; results in {out / 'results.csv'}")
+    frame.attrs["lost"] = lost  # the tasks the cluster lost (not in the frame): run again to resume
     return frame
 
 
@@ -132,8 +179,11 @@ def _client(workers: int | None, scheduler: str | None) -> Iterator[Any]:
 
     with dask.config.set(CLUSTER_CONFIG):
         if scheduler is None:
-            with LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
-                              dashboard_address=None) as cluster, Client(cluster) as client:
+            # no dashboard; the scheduler's HTTP routes (health, metrics) on a free local port, not on
+            # 8787, which a second campaign (or the user's own cluster) would find taken, and warn
+            with LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None,
+                              scheduler_kwargs={"dashboard_address": "127.0.0.1:0"}) as cluster, \
+                    Client(cluster) as client:
                 client.register_plugin(_own_worker(), name="cppmodel-own-worker")
                 yield client
             return
@@ -181,7 +231,7 @@ def _run(client: Any, todo: list[tuple[str, Task]], blobs: dict[str, bytes], out
         if res is None:
             lost += 1
             continue
-        _save(out, k, t, res)
+        _save(out, k, t, res, timeout_s)
         n, mk, wall = n + 1, res.get("makespan_min"), res.get("wall_seconds")
         why = f"  {res.get('message')}" if res["status"] in FAILED else ""
         say(f"[{n}/{total}] {t.name}, {t.uavs} UAVs/{t.operators} op: {t.method:<15} {res['status']:<9} "
@@ -211,18 +261,21 @@ def _outcome(fut: Any) -> dict | None:
         return {**failure_row("error", one_line(exc)), "traceback": "".join(traceback.format_exception(exc))}
 
 
-def _save(out: Path, key: str, task: Task, res: dict) -> None:
+def _save(out: Path, key: str, task: Task, res: dict, timeout_s: float | None = None) -> None:
     """Write a finished task: its plan, then its row (the file that marks it done)."""
     lib = library()
     if res.get("plan") is not None:
         lib.write_json(out / "plans" / f"{key}.json", res["plan"])
+    section = lib.registry.get(task.method).section
+    own = task.config.get(section) if section else None
+    finished = time.strftime("%Y-%m-%dT%H:%M:%S%z")
     row = {**{c: res.get(c) for c in COLUMNS}, "instance": task.name or Path(task.path).stem,
            "method": task.method, "uavs": task.uavs, "operators": task.operators, "seed": task.seed,
-           "config": task.config_name, "family": task.family, "instance_file": task.label or task.path, "key": key}
+           "config": task.config_name, "family": task.family, "instance_file": task.label or task.path, "key": key,
+           "params": json.dumps(own, sort_keys=True) if own else "", "timeout_s": timeout_s, "finished": finished}
     row.update({c: round(row[c], 4) for c in ("solve_seconds", "wall_seconds") if row[c] is not None})
     lib.write_json(out / "tasks" / f"{key}.json", {"key": key, "row": row, "task": asdict(task),
-                                                   "traceback": res.get("traceback"),
-                                                   "finished": time.strftime("%Y-%m-%dT%H:%M:%S%z")})
+                                                   "traceback": res.get("traceback"), "finished": finished})
 
 
 def assemble(out_dir: str | os.PathLike[str]) -> pd.DataFrame:
@@ -236,7 +289,7 @@ def assemble(out_dir: str | os.PathLike[str]) -> pd.DataFrame:
         raise InputError(f"{out}: not a campaign folder (it has neither campaign.json nor tasks/).")
     keys = _manifest_keys(manifest) if manifest.is_file() else sorted(p.stem for p in tasks.glob("*.json"))
     rows = [_task_row(tasks / f"{k}.json") for k in keys if (tasks / f"{k}.json").is_file()]
-    frame = pd.DataFrame(rows, columns=COLUMNS).astype({c: "Int64" for c in ("uavs", "operators", "seed", "rows")})
+    frame = pd.DataFrame(rows, columns=COLUMNS)  # a row of an older campaign lacks the newer columns: blank.astype({c: "Int64" for c in ("uavs", "operators", "seed", "rows")})
     library().write_csv(out / "results.csv", frame)
     return frame
 

@@ -54,11 +54,18 @@ def expand_grid(path: str | Path, out_dir: str | Path | None = None, *, config: 
     data = lib.read_toml(path, "grid")
     g = lib.Table(data, str(path)).only(GRID_KEYS + BENCH_KEYS)
     configs, params = _configs(path, g, config), _params(g)
-    grid = _load_grid(path, data, _families(g, out_dir))
+    most = max(lib.parse_config(d, name, lib.registry.SECTIONS).limits.max_rows for name, d in configs)
+    grid = _load_grid(path, data, _families(g, out_dir, most))
     tasks = []
     for isl in grid["islands"]:
-        has_targets = bool(lib.load_instance(isl["instance"]).targets)
+        inst = _instance(path, isl)
+        has_targets = bool(inst.targets)
         for (u, o), methods in grid["fleets"].items():
+            try:
+                inst.with_fleet(u, o)
+            except InputError as exc:
+                raise InputError(f"{path}: the fleet of {u} UAVs and {o} operators (fleets or sweep) does not fit "
+                                 f"island {isl['name']!r}: {exc}") from None
             for m in (lib.registry.get(m) for m in methods):
                 if m.needs_targets and not has_targets:
                     continue
@@ -69,19 +76,28 @@ def expand_grid(path: str | Path, out_dir: str | Path | None = None, *, config: 
     if not tasks:
         raise InputError(f"{path}: the grid gives no task: it needs [[fleets]] (or a sweep) and a method that "
                          "fits its instances (those that need targets run only where there are some).")
+    files = {f.stem: f for f in _config_files(path, g, config)}
     for name, d in configs:  # a named solver is checked before any work
         if any(t.config_name == name and lib.registry.get(t.method).uses_solver for t in tasks):
-            lib.check_solver(lib.parse_config(d, name, lib.registry.SECTIONS).solver, f"solver.name of {name}")
+            lib.check_solver(lib.parse_config(d, name, lib.registry.SECTIONS).solver, f"solver.name in {files.get(name, name)}")
     return tasks
+
+
+def _instance(path: Path, isl: dict):
+    """An island's instance, read; a generated one it refuses is blamed on its family in the grid."""
+    try:
+        return library().load_instance(isl["instance"])
+    except InputError as exc:
+        if not isl.get("family"):
+            raise
+        raise InputError(f"{path}: family {isl['family']!r} generates {isl['name']}, which cannot be planned "
+                         f"(try smaller sizes, or another footprint_m): {exc}") from None
 
 
 def _configs(path: Path, g, config: str | Path | None) -> list[tuple[str, dict]]:
     """(name, dict) of each config file, checked now so that a typo fails before any work."""
     lib = library()
-    files = [Path(config)] if config is not None else g.get("configs", [])
-    if not isinstance(files, list) or not all(isinstance(f, (str, Path)) for f in files):
-        raise g.fail("configs", "must be a list of config file names")
-    files = [f if isinstance(f, Path) else path.parent / f for f in files]
+    files = _config_files(path, g, config)
     if len({f.stem for f in files}) < len(files):
         raise g.fail("configs", "must name files of distinct names (a name is the results' config column)")
     out = [(f.stem, lib.with_model_paths(lib.read_toml(f, "config"), f.parent)) for f in files] or [("default", {})]
@@ -90,6 +106,14 @@ def _configs(path: Path, g, config: str | Path | None) -> list[tuple[str, dict]]
         for m in lib.registry.METHODS.values():
             lib.registry.params_for(m, cfg)
     return out
+
+
+def _config_files(path: Path, g, config: str | Path | None) -> list[Path]:
+    """The config files: ``--config``, else the grid's ``configs`` (relative to the grid file)."""
+    files = [Path(config)] if config is not None else g.get("configs", [])
+    if not isinstance(files, list) or not all(isinstance(f, (str, Path)) for f in files):
+        raise g.fail("configs", "must be a list of config file names")
+    return [f if isinstance(f, Path) else path.parent / f for f in files]
 
 
 def _params(g) -> dict[str, dict]:
@@ -112,8 +136,9 @@ def _merge(a: dict, b: dict) -> dict:
     return {**a, **{k: {**a[k], **v} if isinstance(a.get(k), dict) else v for k, v in b.items()}}
 
 
-def _families(g, out_dir: str | Path | None) -> list[dict]:
-    """Write every ``[[families]]`` instance into ``out_dir/instances/``; return them as islands."""
+def _families(g, out_dir: str | Path | None, max_rows: int) -> list[dict]:
+    """Write every ``[[families]]`` instance into ``out_dir/instances/``; return them as islands.
+    ``max_rows``: the most rows a task may have under the grid's configs (``[limits] max_rows``)."""
     lib = library()
     islands, names, todo = [], set(), []
     for f in g.tables("families", " with name, generator, sizes and seeds"):
@@ -126,6 +151,9 @@ def _families(g, out_dir: str | Path | None) -> list[dict]:
         for key, v, lo in (("sizes", sizes, 1), ("seeds", seeds, 0)):
             if not isinstance(v, list) or not v or any(isinstance(x, bool) or not isinstance(x, int) or x < lo for x in v):
                 raise f.fail(key, f"must be a non-empty list of integers >= {lo}")
+        if max(sizes) > max_rows:
+            raise f.fail("sizes", f"must be at most {max_rows:,} rows ([limits] max_rows of the configs), "
+                                  f"got {max(sizes):,}")
         fam = lib.Table({k: v for k, v in f.data.items() if k not in ("name", "generator", "sizes", "seeds")},
                         f.path, f.prefix).dataclass(gen)
         if out_dir is None:

@@ -35,15 +35,16 @@ def report(out_dir: str | Path) -> list[Path]:
 
 def _read_results(path: Path) -> pd.DataFrame:
     """A campaign's results.csv, or one sentence on why it is none (not CSV, not text, columns missing)."""
-    from cppmodel.app.campaign.task import COLUMNS
+    from cppmodel.app.campaign.task import COLUMNS, REQUIRED_COLUMNS
 
     try:
         frame = pd.read_csv(path)
     except (UnicodeDecodeError, pd.errors.ParserError, pd.errors.EmptyDataError) as exc:
         raise InputError(f"{path}: not a campaign's results.csv ({type(exc).__name__}).") from None
-    missing = [c for c in COLUMNS if c not in frame.columns]
+    missing = [c for c in REQUIRED_COLUMNS if c not in frame.columns]
     if missing:
         raise InputError(f"{path}: not a campaign's results.csv: the columns {', '.join(missing)} are missing.")
+    frame = frame.assign(**{c: pd.NA for c in COLUMNS if c not in frame.columns})  # an older campaign's
     cut = frame.index[frame[["key", "status", "instance", "method"]].isna().any(axis=1)]
     if len(cut):  # a row cut short (a copy interrupted) would be reported as a task of no result
         raise InputError(f"{path}: not a whole campaign's results.csv: row {int(cut[0]) + 2} has no key, status, "
@@ -51,25 +52,45 @@ def _read_results(path: Path) -> pd.DataFrame:
     return frame
 
 
+GROUPS = ["config", "method", "family", "rows", "uavs", "operators"]
+
+
+UNITS = ("Per config, method, family (blank: an instance file of the grid), rows and fleet. `tasks` = `solved` "
+         "(a plan) + `no_plan` (infeasible, no_solution) + `failed` (error, timeout, killed). Over the solved "
+         "tasks: `makespan_min` is the median makespan in minutes (`_mean_min`, `_best_min`, `_worst_min`: its "
+         "mean, least and largest), `gap` the median of (makespan - bound) / makespan and `above_best` of the "
+         "makespan's excess over the best one of its instance and fleet in the campaign, both fractions "
+         "(0.05 = 5 %; `_mean`, `_max` as named); `wall_seconds` and `solve_seconds` medians in seconds "
+         "(`wall_max_seconds` the largest), `peak_mb` the largest peak memory in MB.")
+
+
 def summarize(frame: pd.DataFrame) -> pd.DataFrame:
-    """Per config, method, size (rows) and fleet: tasks, failures and the medians of the results.
+    """Per config, method, family, size (rows) and fleet: tasks by outcome, and the results' medians,
+    means and extremes over the solved tasks (:data:`UNITS` says each column's meaning and unit).
 
     ``above_best`` is a makespan's excess over the best one of its instance and fleet in
     the campaign (0.05: 5 % longer); ``gap`` is the plan's own, against its proven bound.
     """
     f = _quality(frame)
-    return f.groupby(["config", "method", "rows", "uavs", "operators"], dropna=False).agg(
-        tasks=("key", "size"), failed=("failed", "sum"), makespan_min=("makespan_min", "median"),
-        gap=("gap", "median"), above_best=("above_best", "median"), wall_seconds=("wall_seconds", "median"),
-        solve_seconds=("solve_seconds", "median"), peak_mb=("peak_mb", "max")).reset_index()
+    return f.assign(family=f.family.fillna("")).groupby(GROUPS, dropna=False).agg(
+        tasks=("key", "size"), solved=("solved", "sum"), no_plan=("no_plan", "sum"), failed=("failed", "sum"),
+        makespan_min=("makespan_min", "median"), makespan_mean_min=("makespan_min", "mean"),
+        makespan_best_min=("makespan_min", "min"), makespan_worst_min=("makespan_min", "max"),
+        gap=("gap", "median"), gap_mean=("gap", "mean"), gap_max=("gap", "max"),
+        above_best=("above_best", "median"), above_best_mean=("above_best", "mean"),
+        above_best_max=("above_best", "max"), wall_seconds=("wall_seconds", "median"),
+        wall_max_seconds=("wall_seconds", "max"), solve_seconds=("solve_seconds", "median"),
+        peak_mb=("peak_mb", "max")).reset_index()
 
 
 def _quality(frame: pd.DataFrame) -> pd.DataFrame:
     if "above_best" in frame:
         return frame
     best = frame.groupby(["instance_file", "uavs", "operators"]).makespan_min.transform("min")
+    solved = frame.status.isin(("optimal", "feasible"))
     return frame.assign(rows=frame.groupby("instance_file").rows.transform("max"),  # known for failed tasks too
-                        above_best=(frame.makespan_min / best - 1).round(9), failed=frame.status.isin(FAILED))
+                        above_best=(frame.makespan_min / best - 1).round(9), failed=frame.status.isin(FAILED),
+                        solved=solved, no_plan=~solved & ~frame.status.isin(FAILED))
 
 
 def _markdown(t: pd.DataFrame) -> str:
@@ -78,7 +99,7 @@ def _markdown(t: pd.DataFrame) -> str:
 
     lines = [" | ".join(t.columns), " | ".join("---" for _ in t.columns)]
     lines += [" | ".join(cell(v) for v in r) for r in t.itertuples(index=False)]
-    return "".join(f"| {line} |\n" for line in lines)
+    return UNITS + "\n\n" + "".join(f"| {line} |\n" for line in lines)
 
 
 def _figure(frame: pd.DataFrame):

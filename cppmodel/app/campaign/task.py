@@ -16,9 +16,36 @@ from types import SimpleNamespace
 FAILED = ("error", "timeout", "killed")
 
 
-COLUMNS = ["instance", "method", "uavs", "operators", "seed", "config", "status", "makespan_min", "bound_min",
-           "gap", "solve_seconds", "wall_seconds", "peak_mb", "host", "rows", "family", "instance_file",
-           "synthetic", "key", "message"]
+REQUIRED_COLUMNS = ["instance", "method", "uavs", "operators", "seed", "config", "status", "makespan_min",
+                    "bound_min", "gap", "solve_seconds", "wall_seconds", "peak_mb", "host", "rows", "family",
+                    "instance_file", "synthetic", "key", "message"]  # every results.csv has these
+
+
+COLUMNS = REQUIRED_COLUMNS + ["params", "timeout_s", "cppmodel_version", "code_sha256", "finished"]
+"""results.csv's columns: the first 20 since campaigns began (``bench report`` reads a file of
+those alone), then what a published table must say of each run: ``params`` (the method's
+own config table as JSON, the grid's ``[params.METHOD]`` included), ``timeout_s``, and the
+code that solved it: the package version and :func:`code_sha256` (first 16 hex digits), as
+the worker that ran it found them."""
+
+
+@functools.cache
+def code_sha256() -> str:
+    """The sha256 of cppmodel's own code: every ``.py`` file of the package and of its models
+    (``cppmodel.models``, the top-level ``models/`` of a checkout), each by its path in them.
+
+    Part of every task's key: the version stays 0.1.0 from commit to commit of a checkout,
+    and a result of other code must not be served as this code's.
+    """
+    import importlib.util
+
+    h = hashlib.sha256()
+    for pkg in ("cppmodel", "cppmodel.models"):
+        spec = importlib.util.find_spec(pkg)
+        for base in (spec.submodule_search_locations or []) if spec is not None else []:
+            for f in sorted(Path(base).rglob("*.py")):
+                h.update(f"{pkg}/{f.relative_to(base).as_posix()}\0".encode("utf-8") + f.read_bytes() + b"\0")
+    return h.hexdigest()
 
 
 @functools.cache
@@ -78,22 +105,29 @@ def task_key(task: Task, data: bytes) -> str:
     """The sha256 of what decides a task's result; ``data`` is its instance file's bytes.
 
     Besides the instance's bytes, the method, the config (and its name: two configs of the
-    same contents are two columns of results), the fleet, the seed and the version, it hashes
-    the files they name (:func:`named_files`): an edited area or model file is a new task.
+    same contents are two columns of results), the fleet, the seed, the version and the code
+    (:func:`code_sha256`), it hashes the files they name (:func:`named_files`): an edited area
+    or model file is a new task. Where the files lie is not hashed, only their names and
+    contents: a campaign folder moved with its instances resumes.
     """
-    spec = {"instance_sha256": hashlib.sha256(data).hexdigest(), "method": task.method, "config": task.config,
+    config = {k: {**t, "model": Path(t["model"]).name} if _model_file(t) else t for k, t in task.config.items()}
+    spec = {"instance_sha256": hashlib.sha256(data).hexdigest(), "method": task.method, "config": config,
             "config_name": task.config_name, "uavs": task.uavs, "operators": task.operators, "seed": task.seed,
-            "cppmodel": version("cppmodel"), "files": named_files(task, data)}
+            "cppmodel": version("cppmodel"), "code": code_sha256(), "files": named_files(task, data)}
     return hashlib.sha256(json.dumps(spec, sort_keys=True, default=str).encode("utf-8")).hexdigest()
 
 
-def named_files(task: Task, data: bytes) -> dict[str, str]:
-    """The sha256 of each file a task reads besides its instance (:func:`named_paths`; "missing" for
-    one that is not there)."""
-    out = {}
-    for p in named_paths(task, data):  # resolved: a key is the same however the grid's path is spelt
+def _model_file(t) -> bool:
+    return isinstance(t, dict) and isinstance(t.get("model"), str) and t["model"].endswith(".py")
+
+
+def named_files(task: Task, data: bytes) -> list[list[str]]:
+    """[name, sha256] of each file a task reads besides its instance (:func:`named_paths`, in their
+    order; "missing" for one that is not there)."""
+    out = []
+    for p in named_paths(task, data):
         got = contents(p)
-        out[str(p.resolve())] = "missing" if got is None else got[1]
+        out.append([p.name, "missing" if got is None else got[1]])
     return out
 
 
@@ -126,8 +160,7 @@ def named_paths(task: Task, data: bytes) -> list[Path]:
         f = Path(task.path).parent / area_file
         names += [f] + (sorted(q for q in f.parent.iterdir() if q.stem == f.stem and q.suffix.lower() in SIDECARS)
                         if f.suffix.lower() == ".shp" and f.parent.is_dir() else [])
-    names += [Path(t["model"]) for t in task.config.values()
-              if isinstance(t, dict) and isinstance(t.get("model"), str) and t["model"].endswith(".py")]
+    names += [Path(t["model"]) for t in task.config.values() if _model_file(t)]
     return names
 
 

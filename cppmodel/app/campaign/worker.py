@@ -71,6 +71,7 @@ def run_task(task: Task, data: bytes, timeout_s: float | None = None,
     row's result fields, ``plan`` (a dict or None) and ``traceback``.
     """
     ctx = _context()
+    code = _code()  # and, the first time, the forkserver started: its start-up is no task's time
     result_r, result_w = ctx.Pipe(duplex=False)
     alive_r, alive_w = ctx.Pipe(duplex=False)  # closes when this worker dies: the child then exits
     t0 = time.perf_counter()
@@ -93,7 +94,25 @@ def run_task(task: Task, data: bytes, timeout_s: float | None = None,
         child.join()
         result_r.close()
         alive_w.close()
-    return {**out, "wall_seconds": time.perf_counter() - t0, "host": socket.gethostname()}
+    return {**out, "wall_seconds": time.perf_counter() - t0, "host": socket.gethostname(), **code}
+
+
+@functools.cache
+def _code() -> dict:
+    """This worker's cppmodel: version and code (:func:`~cppmodel.app.campaign.task.code_sha256`), once;
+    and its forkserver started, the library preloaded (about a second), before any task's clock."""
+    from importlib.metadata import version
+
+    from cppmodel.app.campaign.task import code_sha256
+
+    first = _context().Process(target=_nothing, name="cppmodel-warm-up")
+    first.start()
+    first.join()
+    return {"cppmodel_version": version("cppmodel"), "code_sha256": code_sha256()[:16]}
+
+
+def _nothing() -> None:
+    pass
 
 
 def _kill_group(child) -> None:
