@@ -421,7 +421,7 @@ def test_bench_out_that_cannot_be_a_folder_is_one_sentence(grid, tmp_path, capsy
 def test_a_cut_short_task_file_is_one_sentence(campaign, tmp_path):
     """A task file cut short, one without its row, or a manifest cut short: bench report and a resumed
     run say which file in one sentence (a JSONDecodeError or KeyError traceback before)."""
-    from cppmodel.app.campaign.engine import _done
+    from cppmodel.app.campaign.folder import done as _done
 
     out, _, tasks = campaign
     copy = tmp_path / "c"

@@ -119,13 +119,13 @@ def test_one_client_per_campaign_folder(tmp_path):
     """A second client on a folder that a running one holds: exit 2, one sentence (both had run every
     task); the lock is the kernel's, so a killed client leaves none."""
     pytest.importorskip("fcntl")
-    from cppmodel.app.campaign.engine import _only_client
+    from cppmodel.app.campaign.folder import one_client
 
     g = tmp_path / "g.toml"
     g.write_text(f'methods = ["exact"]\n[[fleets]]\nuavs = 2\n[[islands]]\nname = "a"\n'
                  f'instance = "{DATA / "tiny_rows3.toml"}"\n', encoding="utf-8")
     out = tmp_path / "camp"
-    with _only_client(out):
+    with one_client(out):
         proc = _cli("bench", str(g), "--out", str(out), "--quiet")
     assert proc.returncode == 2 and "another client runs this campaign now" in proc.stderr
     assert f"(process {os.getpid()})" in proc.stderr and not (out / "tasks").exists()

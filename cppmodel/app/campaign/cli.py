@@ -36,7 +36,7 @@ def add_bench_parser(subparsers) -> argparse.ArgumentParser:
 def cmd_bench(args: argparse.Namespace) -> int:
     """``cppmodel bench``: run a campaign (then report on it), or only report."""
     from cppmodel.app.campaign.engine import check_flags, run_campaign
-    from cppmodel.app.campaign.report import report
+    from cppmodel.app.campaign.summary import report
     from cppmodel.app.io import check_output_dir
 
     if args.grid == "report":

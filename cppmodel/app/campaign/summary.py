@@ -8,7 +8,7 @@ from pathlib import Path
 
 import pandas as pd
 
-from cppmodel.app.campaign.engine import assemble
+from cppmodel.app.campaign.folder import assemble
 from cppmodel.app.campaign.task import FAILED, library
 from cppmodel.errors import InputError
 
