@@ -37,6 +37,19 @@ def test_the_key_follows_the_code_and_the_row_names_it(tmp_path, monkeypatch):
     monkeypatch.undo()
     row = run_task(t, data)
     assert row["status"] == "optimal" and row["code_sha256"] == code[:16] and row["cppmodel_version"]
+    assert row["targets_first"] is False  # no targets
+
+
+def test_the_row_says_whether_the_targets_went_first():
+    """fast and auto solve eqs 10-11 where the instance has targets, eqs 3-9 where not; exact never:
+    the method's name alone does not tell a table's reader which problem a row solved."""
+    from cppmodel.app.campaign.worker import run_task
+
+    hongxiu = ROOT / "instances" / "hongxiu.toml"
+    data = hongxiu.read_bytes()
+    got = {m: run_task(Task(str(hongxiu), m, 3, 2, 0 if m == "fast" else None), data)["targets_first"]
+           for m in ("fast", "exact", "priority-exact")}
+    assert got == {"fast": True, "exact": False, "priority-exact": True}
 
 
 def test_a_campaign_moved_with_its_files_keeps_its_keys(tmp_path):

@@ -21,12 +21,13 @@ REQUIRED_COLUMNS = ["instance", "method", "uavs", "operators", "seed", "config",
                     "instance_file", "synthetic", "key", "message"]  # every results.csv has these
 
 
-COLUMNS = REQUIRED_COLUMNS + ["params", "timeout_s", "cppmodel_version", "code_sha256", "finished"]
+COLUMNS = REQUIRED_COLUMNS + ["targets_first", "params", "timeout_s", "cppmodel_version", "code_sha256", "finished"]
 """results.csv's columns: the first 20 since campaigns began (``bench report`` reads a file of
-those alone), then what a published table must say of each run: ``params`` (the method's
-own config table as JSON, the grid's ``[params.METHOD]`` included), ``timeout_s``, and the
-code that solved it: the package version and :func:`code_sha256` (first 16 hex digits), as
-the worker that ran it found them."""
+those alone), then what a published table must say of each run: ``targets_first`` (whether
+the run solved eqs 10-11, the targets first, or eqs 3-9: ``fast`` and ``auto`` do either, as
+the instance has targets or not), ``params`` (the method's own config table as JSON, the
+grid's ``[params.METHOD]`` included), ``timeout_s``, and the code that solved it: the package
+version and :func:`code_sha256` (first 16 hex digits), as the worker that ran it found them."""
 
 
 @functools.cache

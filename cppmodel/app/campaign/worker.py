@@ -36,7 +36,9 @@ def solve_task(task: Task, data: bytes) -> tuple[dict, dict]:
     p = result.plan
     return ({"status": p.status, "makespan_min": p.makespan_min, "bound_min": p.bound_min, "gap": p.gap,
              "solve_seconds": p.solve_seconds, "message": p.message, "rows": result.graph.n_rows,
-             "synthetic": inst.synthetic}, lib.plan_dict(result))
+             "synthetic": inst.synthetic,
+             "targets_first": bool(inst.targets) and lib.registry.get(task.method).targets != "ignore"},
+            lib.plan_dict(result))
 
 
 def _with_files(task: Task, d: dict, folder: Path) -> tuple[dict, dict]:
