@@ -94,15 +94,18 @@ def signed_area(ring) -> float:
 
 
 def test_qgc_round_trip(tmp_path):
-    """Each .plan holds takeoff, the route's inner points as waypoints, then RTL."""
-    paths = export_plan(cay_plan(), "qgc", tmp_path)
+    """Each .plan holds takeoff, the planned speed (without it the vehicle would fly its own default,
+    and the battery times would not hold), the route's inner points as waypoints, then RTL."""
+    plan = cay_plan()
+    paths = export_plan(plan, "qgc", tmp_path)
     assert [p.name for p in paths] == ["sand-cay_exact_uav1.plan", "sand-cay_exact_uav2.plan"]
     for path, route in zip(paths, (ROUTE1, ROUTE2)):
         doc = json.loads(path.read_text())
         items = doc["mission"]["items"]
-        assert [i["command"] for i in items] == [22] + [16] * (len(route) - 2) + [20]
+        assert [i["command"] for i in items] == [22, 178] + [16] * (len(route) - 2) + [20]
+        assert items[1]["params"][:3] == [1, plan["speed_m_per_s"], -1]  # ground speed = airspeed without wind
         assert [i["doJumpId"] for i in items] == list(range(1, len(items) + 1))
-        for item, (lon, lat) in zip(items[1:-1], route[1:-1]):
+        for item, (lon, lat) in zip(items[2:-1], route[1:-1]):
             assert close((item["params"][5], item["params"][4]), (lon, lat))
             assert item["params"][6] == item["Altitude"] == 120.0 and item["frame"] == 3
         home = doc["mission"]["plannedHomePosition"]
@@ -112,7 +115,7 @@ def test_qgc_round_trip(tmp_path):
 def test_qgc_lat_lon_order(tmp_path):
     """QGC stores [lat, lon]: latitude 10.37 comes first, longitude 114.48 second."""
     doc = json.loads(export_plan(cay_plan(), "qgc", tmp_path)[0].read_text())
-    lat, lon = doc["mission"]["items"][1]["params"][4:6]
+    lat, lon = next(i for i in doc["mission"]["items"] if i["command"] == 16)["params"][4:6]
     assert abs(lat - 10.3715) < TOL and abs(lon - 114.4810) < TOL
     assert doc["mission"]["plannedHomePosition"][:2] == pytest.approx([10.37, 114.48], abs=TOL)
 
@@ -128,7 +131,7 @@ def test_qgc_file_structure(tmp_path):
     assert mission["cruiseSpeed"] == mission["hoverSpeed"] == 12.5
     for item in mission["items"]:
         assert item["type"] == "SimpleItem" and item["autoContinue"] is True and len(item["params"]) == 7
-        if item["command"] != 20:  # QGC needs all three altitude keys together
+        if item["command"] not in (20, 178):  # QGC needs all three altitude keys together (not on RTL, speed)
             assert item["AltitudeMode"] == 1 and item["AMSLAltAboveTerrain"] is None
     px4 = json.loads(export_plan(cay_plan(), "qgc", tmp_path / "px4")[0].read_text())
     assert px4["mission"]["firmwareType"] == 12
@@ -143,8 +146,9 @@ def test_wpl_round_trip(tmp_path):
         assert all(len(r) == 12 for r in rows)
         assert [int(r[0]) for r in rows] == list(range(len(rows)))
         assert [(int(r[1]), int(r[2]), int(r[3])) for r in rows] == (
-            [(1, 0, 16), (0, 3, 22)] + [(0, 3, 16)] * (len(route) - 2) + [(0, 3, 20)])
-        for r, (lon, lat) in zip(rows[2:-1], route[1:-1]):
+            [(1, 0, 16), (0, 3, 22), (0, 2, 178)] + [(0, 3, 16)] * (len(route) - 2) + [(0, 3, 20)])
+        assert float(rows[2][5]) == 12.5  # the planned speed, before the first leg
+        for r, (lon, lat) in zip(rows[3:-1], route[1:-1]):
             assert close((float(r[9]), float(r[8])), (lon, lat)) and float(r[10]) == 120.0
         assert close((float(rows[0][9]), float(rows[0][8])), LAUNCH)
         assert close((float(rows[1][9]), float(rows[1][8])), LAUNCH)
@@ -153,7 +157,7 @@ def test_wpl_round_trip(tmp_path):
 
 def test_wpl_lat_lon_order(tmp_path):
     """WPL field 9 is latitude and field 10 longitude."""
-    row = read_wpl(export_plan(cay_plan(), "wpl", tmp_path)[0])[2]
+    row = read_wpl(export_plan(cay_plan(), "wpl", tmp_path)[0])[3]  # after home, takeoff, speed
     assert abs(float(row[8]) - 10.3715) < TOL and abs(float(row[9]) - 114.4810) < TOL
 
 
@@ -258,7 +262,7 @@ def test_metric_plan_wpl_matches_the_geodesics(lon0, lat0, inner):
     plan["uavs"][0]["route"] = [[0, 0], *map(list, inner), [0, 0]]
     with tempfile.TemporaryDirectory() as tmp:
         rows = read_wpl(export_plan(plan, "wpl", tmp, origin=(lon0, lat0))[0])
-    waypoints = rows[2:-1]
+    waypoints = rows[3:-1]  # after home, takeoff, speed
     assert len(waypoints) == len(inner)
     geod = Geod(ellps="WGS84")
     for r, (x, y) in zip(waypoints, inner):
@@ -313,7 +317,7 @@ def test_altitude_argument_and_missing_altitude(tmp_path):
     which carries no altitude, needs none."""
     assert cay_plan()["altitude_m"] == 120
     rows = read_wpl(export_plan(cay_plan(), "wpl", tmp_path, altitude_m=150.5)[0])
-    assert {float(r[10]) for r in rows[1:-1]} == {150.5}
+    assert {float(r[10]) for r in rows[1:-1] if r[3] != "178"} == {150.5}
     for low in (55.5, 119.9):
         with pytest.raises(InputError, match="below the 120 m the rows of plan 'Sand Cay' are spaced for"):
             export_plan(cay_plan(), "kml", tmp_path / "low", altitude_m=low)
@@ -324,7 +328,7 @@ def test_altitude_argument_and_missing_altitude(tmp_path):
     with pytest.raises(InputError, match="--altitude"):
         export_plan(plan, "qgc", tmp_path)
     rows = read_wpl(export_plan(plan, "wpl", tmp_path / "any", altitude_m=30)[0])  # no camera: any altitude
-    assert {float(r[10]) for r in rows[1:-1]} == {30.0}
+    assert {float(r[10]) for r in rows[1:-1] if r[3] != "178"} == {30.0}
     assert export_plan(plan, "geojson", tmp_path / "g")[0].suffix == ".geojson"
     assert export_plan(plan, "geojson", tmp_path / "g", altitude_m=30)  # accepted (docs/export.md's example)
     with pytest.raises(InputError, match="below the 120 m"):

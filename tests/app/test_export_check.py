@@ -143,7 +143,8 @@ def test_an_edited_instance_is_seen_from_any_folder(tmp_path):
 def test_missions_in_a_wind_fly_the_planned_times(tmp_path):
     """With a wind every leg is preceded by MAV_CMD_DO_CHANGE_SPEED (ground speed) at the speed the plan's
     airspeed makes good on that course: flying each leg's geodesic length at it gives each sortie's
-    planned minutes (pyproj's geodesic, not cppmodel's frame); without a wind no such item is written."""
+    planned minutes (pyproj's geodesic, not cppmodel's frame); without a wind one such item, before the
+    first leg, sets the planned speed itself (without it the vehicle flew its own default speed)."""
     from pyproj import Geod
 
     geod = Geod(ellps="WGS84")
@@ -163,10 +164,8 @@ def test_missions_in_a_wind_fly_the_planned_times(tmp_path):
                 rows = [line.split("\t") for line in path.read_text().splitlines()[1:]]
                 home = (float(rows[0][9]), float(rows[0][8]))
                 speeds = [r for r in rows if r[3] == "178"]
-                assert bool(speeds) == wind
-                if not wind:
-                    continue
-                assert all(r[4] == "1" for r in speeds)  # speed type: ground speed
+                assert len(speeds) > 1 if wind else [r[5] for r in speeds] == [f"{u['speed_m_per_s']:.3f}"]
+                assert rows[2][3] == "178" and all(r[4] == "1" for r in speeds)  # speed type: ground speed
                 pos, g, seconds = home, None, 0.0
                 for r in rows[2:]:
                     if r[3] == "178":

@@ -35,14 +35,25 @@ def missions(m: Mission) -> list[tuple[str, dict]]:
     return out
 
 
-def _legs(uav: dict) -> list[tuple[float | None, Point | None]]:
+def _speed(m: Mission, uav: dict) -> float:
+    """The UAV's planned airspeed in m/s: its own (mixed fleets), else the plan's."""
+    own = uav.get("speed_m_per_s")
+    return own if isinstance(own, (int, float)) and not isinstance(own, bool) and own > 0 else m.speed()
+
+
+def _legs(m: Mission, uav: dict) -> list[tuple[float | None, Point | None]]:
     """The mission's legs after the takeoff, in order: (ground speed to set or None, the waypoint it
-    flies to, None for the return to launch). With a wind each leg gets the ground speed at which
-    the plan's airspeed flies it (MAV_CMD_DO_CHANGE_SPEED, ground speed), so that an autopilot
-    that holds a ground speed flies the planned times."""
+    flies to, None for the return to launch). Each speed is a MAV_CMD_DO_CHANGE_SPEED (ground
+    speed): with a wind, before every leg, the ground speed at which the plan's airspeed flies
+    it, so that an autopilot that holds a ground speed flies the planned times; without one,
+    before the first leg, the planned speed itself. The sorties' battery times hold at that
+    speed only: at a vehicle's own default (PX4's 5 m/s cruise) a sortie planned for 17.8 min
+    at 12 m/s would take 43."""
     pts, ground = uav["lonlat"], uav.get("ground")
     targets = [*pts[1:-1], None]
-    return [(None if ground is None else ground[i], p) for i, p in enumerate(targets)]
+    if ground is None:
+        return [(_speed(m, uav) if i == 0 else None, p) for i, p in enumerate(targets)]
+    return [(ground[i], p) for i, p in enumerate(targets)]
 
 
 def _qgc_item(seq: int, command: int, lonlat: Point, alt: float) -> dict:
@@ -56,10 +67,9 @@ def _qgc_item(seq: int, command: int, lonlat: Point, alt: float) -> dict:
 def qgc(m: Mission, uav: dict, firmware: str) -> dict:
     """One UAV's mission as a QGroundControl ``.plan`` document."""
     alt = m.altitude
-    own = uav.get("speed_m_per_s")  # heterogeneous fleets: each UAV's own speed
-    speed = own if isinstance(own, (int, float)) and not isinstance(own, bool) and own > 0 else m.speed()
+    speed = _speed(m, uav)  # heterogeneous fleets: each UAV's own speed
     items = [_qgc_item(1, CMD_TAKEOFF, m.launch, alt)]
-    for g, p in _legs(uav):
+    for g, p in _legs(m, uav):
         if g is not None:
             items.append({"autoContinue": True, "command": CMD_CHANGE_SPEED, "doJumpId": len(items) + 1,
                           "frame": FRAME_MISSION, "params": [GROUND_SPEED, round(g, 3), -1, 0, 0, 0, 0],
@@ -82,7 +92,7 @@ def wpl(m: Mission, uav: dict) -> str:
     none = ("0", "0", "0", "0")
     rows = [(1, FRAME_GLOBAL, CMD_WAYPOINT, none, lat0, lon0, 0.0),  # home; ground height unknown
             (0, FRAME_RELATIVE_ALT, CMD_TAKEOFF, none, lat0, lon0, alt)]
-    for g, p in _legs(uav):
+    for g, p in _legs(m, uav):
         if g is not None:
             rows.append((0, FRAME_MISSION, CMD_CHANGE_SPEED, (str(GROUND_SPEED), f"{g:.3f}", "-1", "0"), 0.0, 0.0, 0.0))
         if p is not None:
