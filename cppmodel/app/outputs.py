@@ -24,7 +24,8 @@ def names_fit(args, inst) -> None:
     if args.export:
         from cppmodel.app.export.mission import file_stem
 
-        names.append(f"{file_stem({'instance': inst.name, 'method': args.method}, None)}_uav{inst.fleet.uavs}"
+        plan = {"instance": inst.name, "instance_file": str(inst.path), "method": args.method}
+        names.append(f"{file_stem(plan, None)}_uav{inst.fleet.uavs}"
                      "_sortie999.waypoints")  # the longest a mission file's name can be
     for name in names:
         check_name(Path(name))

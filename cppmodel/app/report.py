@@ -69,6 +69,7 @@ def plan_dict(run: Run) -> dict:
             for u in plan.uavs],
         "stats": {k: v for k, v in plan.stats.items() if isinstance(v, (int, float, str, type(None)))},
         "instance_sha256": file_sha256(inst.path),
+        **({"area_file": inst.area_file, "area_file_sha256": file_sha256(inst.area_file)} if inst.area_file else {}),
         "cppmodel_version": _version(),
     }
     return with_checksum(d)

@@ -132,6 +132,7 @@ class Instance:
     extend_rows: bool = False
     target_rule: str = "paper"
     wind: "Wind | None" = None
+    area_file: str | None = None  # the [area] file the polygon was read from (absolute), for the plan's record
 
     @property
     def wind_vector_m_per_s(self) -> Point:

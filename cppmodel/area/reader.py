@@ -48,7 +48,7 @@ def parse_instance(data: dict, path: str = "<instance>") -> Instance:
     launch = t.point(t.get("launch"), "launch")
     crs = t.string("crs", what='a string such as "EPSG:4326"')
     local_crs = t.string("local_crs", what='a string such as "EPSG:32649"')
-    polygon, holes, crs = _area(t, path, crs)
+    polygon, holes, crs, area_file = _area(t, path, crs)
     rows = _rows(t)
     if rows is not None and polygon is not None:
         raise t.fail("rows", "and [area] are both given: rows come from the area (with [sensor]) or are "
@@ -60,7 +60,8 @@ def parse_instance(data: dict, path: str = "<instance>") -> Instance:
     fleet = _fleet(t)
     inst = Instance(name=name, path=path, launch=launch, fleet=fleet, polygon=polygon, holes=holes,
                     sensor=sensor, targets=_targets(t), rows=rows, source=source, synthetic=synthetic,
-                    crs=crs, sweep=sweep, extend_rows=extend, target_rule=rule, wind=_wind(t, fleet))
+                    crs=crs, sweep=sweep, extend_rows=extend, target_rule=rule, wind=_wind(t, fleet),
+                    area_file=area_file)
     if local_crs is not None and crs is None:
         raise t.fail("local_crs", "needs crs: it names the metric CRS to plan in for coordinates given in crs")
     if crs is not None:
@@ -73,11 +74,12 @@ def parse_instance(data: dict, path: str = "<instance>") -> Instance:
     return inst
 
 
-def _area(t: Table, path: str, crs: str | None) -> tuple[tuple | None, tuple, str | None]:
-    """The area (shell, holes) and the instance's CRS: typed in, or read from ``[area] file``."""
+def _area(t: Table, path: str, crs: str | None) -> tuple[tuple | None, tuple, str | None, str | None]:
+    """The area (shell, holes), the instance's CRS and the area file (None when typed in): typed
+    in, or read from ``[area] file``."""
     area = t.sub("area")
     if area is None:
-        return None, (), crs
+        return None, (), crs, None
     area.only(("polygon", "holes", "file", "layer", "feature"))
     if "file" in area:
         return _area_file(area, path, crs)
@@ -90,10 +92,10 @@ def _area(t: Table, path: str, crs: str | None) -> tuple[tuple | None, tuple, st
     hv = area.get("holes", [])
     if not isinstance(hv, list):
         raise area.fail("holes", "must be a list of rings [[[x, y], ...], ...]")
-    return polygon, tuple(area.ring(h, f"holes[{i}]") for i, h in enumerate(hv)), crs
+    return polygon, tuple(area.ring(h, f"holes[{i}]") for i, h in enumerate(hv)), crs, None
 
 
-def _area_file(area: Table, path: str, crs: str | None) -> tuple[tuple, tuple, str | None]:
+def _area_file(area: Table, path: str, crs: str | None) -> tuple[tuple, tuple, str | None, str]:
     """``[area] file, layer, feature``: one polygon of a vector file, in the instance's CRS.
 
     The file's CRS becomes the instance's ``crs`` unless the instance names one, into
@@ -120,7 +122,7 @@ def _area_file(area: Table, path: str, crs: str | None) -> tuple[tuple, tuple, s
             va = in_crs(va, crs)
     except InputError as exc:
         raise InputError(f"{path}: {exc}") from None
-    return va.shell, va.holes, crs if crs is not None else va.crs
+    return va.shell, va.holes, crs if crs is not None else va.crs, str(file.resolve())
 
 
 def _sensor(t: Table) -> Sensor | None:

@@ -87,6 +87,9 @@ def verify_plan(d: dict) -> list[str]:
         path = d.get("instance_file")
         if sha and path and Path(path).is_file() and file_sha256(path) != sha:
             return [f"its instance file {path} changed after the plan was made; solve it again"]
+        sha, path = d.get("area_file_sha256"), d.get("area_file")  # the [area] file the polygon came from
+        if sha and path and Path(path).is_file() and file_sha256(path) != sha:
+            return [f"its area file {path} changed after the plan was made (the rows came from it); solve again"]
         graph, plan = _rebuild(d)
         return plan_problems(plan, graph, tol_m=TOL_M, tol_min=TOL_MIN)
     except (KeyError, TypeError, ValueError, IndexError, ArithmeticError) as exc:

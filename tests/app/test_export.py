@@ -423,13 +423,20 @@ def test_no_temporary_files_are_left(tmp_path):
 
 
 def test_another_plan_under_the_same_name_replaces_every_format(tmp_path):
-    """A second plan exported under the same stem removes the first plan's files in every format (an
-    operator must not find two plans' missions side by side), says so, and keeps other files."""
+    """Other missions exported under the same stem remove the first's files in every format (an
+    operator must not find two sets of missions side by side), say so, and keep other files. The
+    same routes solved again (another solve time) are the same missions; another altitude is not."""
     first = {p for fmt in ("wpl", "kml") for p in export_plan(cay_plan(), fmt, tmp_path)}
     other = tmp_path / "notes.kml"
     other.write_text("mine")
+    lines = []
+    again = copy.deepcopy(cay_plan()) | {"solve_seconds": 99.0}  # the same routes, solved again
+    export_plan(again, "qgc", tmp_path, say=lines.append)
+    assert lines == [] and all(p.exists() for p in first)
+    for p in tmp_path.glob("*.plan"):
+        p.unlink()
     second = copy.deepcopy(cay_plan())
-    second["solve_seconds"] = 99.0  # another plan of the same instance and method
+    second["altitude_m"] = 150.0  # other missions of the same instance and method
     lines = []
     written = export_plan(second, "qgc", tmp_path, say=lines.append)
     assert sorted(p.name for p in tmp_path.iterdir()) == sorted(
@@ -450,7 +457,7 @@ def test_without_a_record_other_formats_and_other_files_stay(tmp_path):
         (tmp_path / ".sand-cay_exact.missions.json").write_text(junk)
         export_plan(cay_plan(), "kml", tmp_path)  # no traceback: a record it cannot use is no record
         assert all(p.exists() for p in first) and mine.exists()
-    other = copy.deepcopy(cay_plan()) | {"solve_seconds": 99.0}
+    other = copy.deepcopy(cay_plan()) | {"altitude_m": 150.0}
     lines = []
     export_plan(other, "qgc", tmp_path, say=lines.append)  # the record names the first plan's KML only
     assert not (tmp_path / "sand-cay_exact.kml").exists() and len(lines) == 1 and "sand-cay_exact.kml" in lines[0]

@@ -229,3 +229,69 @@ def test_a_plan_without_routes_is_refused_by_its_status(tmp_path):
     proc = cli("evaluate", jing, path)
     assert proc.returncode == 1 and "NOT VALID" in proc.stdout and "no routes to evaluate" in proc.stdout
     assert "Traceback" not in proc.stderr
+
+
+def test_an_origin_that_contradicts_the_plans_is_refused(tmp_path):
+    """A metric plan that solve --export placed keeps its origin_lonlat: an --origin 2.2 km away was
+    taken silently, and the folder held missions of two places; the same origin is accepted."""
+    out = tmp_path / "out"
+    d, proc = cli_json("solve", INSTANCES / "hongxiu.toml", "--out", out, "--export", "qgc", "--origin", "114.48,10.37")
+    assert proc.returncode == 0, proc.stderr
+    plan = next(out.glob("*_auto.json"))
+    proc = cli("export", plan, "--format", "wpl", "--out", out, "--origin", "114.50,10.37")
+    assert proc.returncode == 2 and "contradicts plan 'Hongxiu Island''s origin_lonlat 114.48,10.37" in proc.stderr
+    assert not list(out.glob("*.waypoints"))
+    assert cli("export", plan, "--format", "wpl", "--out", out, "--origin", "114.48,10.37").returncode == 0
+
+
+def test_one_folder_holds_one_set_of_missions(tmp_path):
+    """The same routes solved again are the same missions: their formats stay side by side (a new
+    solve time had made them another plan, and its qgc files were deleted); the same plan at
+    another altitude is another set, which removes the first's files in every format."""
+    work = tmp_path / "w"
+    work.mkdir()
+    inst = work / "cay.toml"
+    inst.write_text(CAY.read_text(encoding="utf-8"), encoding="utf-8")
+    for fmt in ("qgc", "kml"):
+        proc = cli("solve", inst, "--method", "exact", "--export", fmt, cwd=work)
+        assert proc.returncode == 0, proc.stderr
+    assert {p.suffix for p in work.glob("cay_exact*")} == {".plan", ".kml"}
+    d, proc = cli_json("solve", inst, "--method", "exact", "--out", work)
+    plan = work / "cay_exact.json"
+    proc = cli("export", plan, "--format", "wpl", "--out", work, "--altitude", "150")
+    assert proc.returncode == 0, proc.stderr
+    assert {p.suffix for p in work.glob("cay_exact*") if p.suffix != ".json"} == {".waypoints", ".html", ".csv"}
+    assert "removed" in proc.stderr
+
+
+def test_missions_are_named_as_their_plan_json(tmp_path):
+    """Two instances of one name (init names both after the area file: with and without wind) give
+    missions named as their plan JSONs, side by side (the second had replaced the first's missions,
+    beside the first's plan JSON)."""
+    text = CAY.read_text(encoding="utf-8")
+    calm, windy = tmp_path / "reef.toml", tmp_path / "reef_wind.toml"
+    calm.write_text(text, encoding="utf-8")
+    windy.write_text(text + '\n[wind]\nspeed_m_per_s = 4.0\nfrom_deg = 200.0\n', encoding="utf-8")
+    out = tmp_path / "shared"
+    for inst in (calm, windy):
+        proc = cli("solve", inst, "--method", "exact", "--out", out, "--export", "qgc")
+        assert proc.returncode == 0, proc.stderr
+    for stem in ("reef_exact", "reef_wind_exact"):
+        assert (out / f"{stem}.json").is_file() and list(out.glob(f"{stem}_uav*.plan"))
+        speeds = {json.loads(p.read_text())["mission"]["items"][1]["params"][1] for p in out.glob(f"{stem}_uav*.plan")}
+        assert (len(speeds) > 1) == (stem == "reef_wind_exact")  # calm: one speed (the planned one) per file
+
+
+def test_an_edited_area_file_is_seen(tmp_path):
+    """The plan records its [area] file's sha256: an area file edited after solve is refused like an
+    edited instance (its missions were written for the old area)."""
+    geo = INSTANCES / "geo"
+    for name in ("sand_cay_geojson.toml", "sand_cay.geojson"):
+        (tmp_path / name).write_text((geo / name).read_text(encoding="utf-8"), encoding="utf-8")
+    d, proc = cli_json("solve", tmp_path / "sand_cay_geojson.toml", "--method", "exact")
+    assert proc.returncode == 0, proc.stderr
+    assert d["area_file"] == str((tmp_path / "sand_cay.geojson").resolve()) and verify_plan(d) == []
+    area = tmp_path / "sand_cay.geojson"
+    area.write_text(area.read_text(encoding="utf-8").replace("114.4", "114.5", 1), encoding="utf-8")
+    assert verify_plan(d) == [f"its area file {area.resolve()} changed after the plan was made (the rows came "
+                              "from it); solve again"]

@@ -37,7 +37,7 @@ def test_solve_export_with_altitude(tmp_path):
     """With --altitude and --origin a metric plan exports, named as `cppmodel export` names it."""
     proc = cli("solve", TINY, "--export", "kml", "--origin", "114.5,10.4", "--altitude", "90", "--out", tmp_path)
     assert proc.returncode == 0, proc.stderr
-    assert [p.name for p in tmp_path.glob("*.kml")] == ["tiny-three-rows_auto.kml"]  # the slug of docs/export.md
+    assert [p.name for p in tmp_path.glob("*.kml")] == ["tiny_rows3_auto.kml"]  # docs/export.md: as the plan JSON
 
 
 def test_rows_with_an_area_is_an_error():
@@ -139,12 +139,11 @@ def test_a_launch_point_on_the_area_edge_at_a_row_end(tmp_path):
 
 
 def test_output_names_too_long_for_the_file_system(tmp_path):
-    """A 300-character instance name gives mission names over 255 bytes: exit 2 before solving, nothing
-    written (the JSON was written and the export failed with OSError before); a 215-character file
-    stem still fits (the temporary name no longer repeats the whole name)."""
-    text = TINY.read_text().replace('name = "tiny three rows"', f'name = "{"island " * 50}"')
-    inst = tmp_path / "long.toml"
-    inst.write_text(text)
+    """A 235-character instance file name gives mission names (named as the plan JSON) over 255 bytes:
+    exit 2 before solving, nothing written (the JSON was written and the export failed with OSError
+    before); a 215-character file stem still fits (the temporary name no longer repeats the whole name)."""
+    inst = tmp_path / ("i" * 230 + ".toml")
+    inst.write_text(TINY.read_text())
     out = tmp_path / "o"
     proc = cli("solve", inst, "--out", out, "--export", "kml", "--origin", "114.5,10.4", "--altitude", "90")
     assert_one_line_error(proc, "more than the 255 a file system allows")

@@ -51,7 +51,8 @@ def export_plan(plan: dict, fmt: str, out_dir, *, origin: tuple[float, float] | 
         without routes, failing the checker). Only tests of the format writers turn it off.
     say : callable, optional
         Gets one line per file of an earlier export under the same stem that this export
-        does not keep (a UAV or sortie this plan does not fly, any format of another plan):
+        does not keep (a UAV or sortie this plan does not fly, any format of other missions:
+        another plan, or this one at another altitude or origin, :func:`_identity`):
         such files are removed, so that the folder holds only this plan's missions.
     along : list of (path, bytes)
         Other files to write in the same set (``solve``'s plan JSON, turning points, map):
@@ -85,14 +86,14 @@ def export_plan(plan: dict, fmt: str, out_dir, *, origin: tuple[float, float] | 
         flight_altitude(altitude_m, plan.get("altitude_m"), m.name)
     out = Path(out_dir)
     files = mission_files(m, fmt, out, firmware)
-    plan_id, before = _identity(plan), _recorded(out, m.stem)
+    plan_id, before = _identity(plan, m, altitude_m), _recorded(out, m.stem)
     record = _record_path(out, m.stem), cio.json_bytes(_record(before, plan_id, fmt, [p for p, _ in files]))
     paths = cio.write_files([*along, *files, record])[len(along):-1]
     for old in stale_missions(out, m.stem, plan_id, fmt, paths, before):  # after the new ones are whole
         old.unlink(missing_ok=True)
         if say is not None:
-            say(f"removed {old}, a mission file of an earlier export under this name (of another plan, or of a UAV "
-                "or sortie this plan does not fly)")
+            say(f"removed {old}, a mission file of an earlier export under this name (of another plan, or of this "
+                "plan at another altitude or origin, or of a UAV or sortie this plan does not fly)")
     return paths
 
 
@@ -110,10 +111,19 @@ def mission_files(m: Mission, fmt: str, out: Path, firmware: str = "px4") -> lis
 EXTENSIONS = {"qgc": ".plan", "wpl": ".waypoints", "kml": ".kml", "geojson": ".geojson"}
 
 
-def _identity(plan: dict) -> str:
-    """Which plan this is: its ``plan_sha256``, else a hash of its JSON."""
-    sha = plan.get("plan_sha256")
-    return sha if isinstance(sha, str) else hashlib.sha256(json.dumps(plan, sort_keys=True).encode()).hexdigest()
+def _identity(plan: dict, m: Mission, altitude_m: float | None) -> str:
+    """Which missions these are: a hash of what they are made of, the routes (with their speeds and
+    sorties), the wind, the launch point on the map (so the frame and origin) and the altitude.
+
+    Solving the same instance again gives the same routes: its formats are one set, kept side by
+    side (the plan's own ``plan_sha256`` differs by its solve time). Another altitude or origin
+    is another set: exported into the folder, it removes the files of the first.
+    """
+    uavs = [[u.get("uav"), u.get("route"), u.get("speed_m_per_s"), u.get("sorties")]
+            for u in plan.get("uavs") or [] if isinstance(u, dict)]
+    what = {"uavs": uavs, "wind": plan.get("wind_m_per_s"), "launch": [round(c, 9) for c in m.launch],
+            "altitude": altitude_m if altitude_m is not None else plan.get("altitude_m")}
+    return hashlib.sha256(json.dumps(what, sort_keys=True, default=str).encode("utf-8")).hexdigest()
 
 
 def _record_path(out: Path, stem: str) -> Path:

@@ -6,6 +6,7 @@ import math
 import re
 import unicodedata
 from collections.abc import Callable, Sequence
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -128,7 +129,12 @@ def _converter(plan: dict, name: str, origin: Sequence[float] | None) -> Callabl
     crs = plan.get("crs")
     if crs is None:
         recorded = plan.get("origin_lonlat")  # the --origin that solve --export was given, if any
-        if origin is None and isinstance(recorded, list) and len(recorded) == 2:
+        if isinstance(recorded, list) and len(recorded) == 2:
+            if origin is not None and max(abs(float(a) - float(b)) for a, b in zip(origin, recorded)) > 1e-9:
+                raise InputError(f"--origin {origin[0]:g},{origin[1]:g} contradicts plan {name}'s origin_lonlat "
+                                 f"{recorded[0]:g},{recorded[1]:g}, where solve --export put its missions (the "
+                                 "folder would hold missions of two places); leave --origin out, or solve again "
+                                 "with the new origin.")
             origin = recorded
         if origin is None:
             raise InputError(f"plan {name} has no geographic reference (crs is null); "
@@ -161,12 +167,21 @@ def as_dict(value: Any) -> dict:
 
 
 def file_stem(plan: dict, plan_name: str | None) -> str:
-    """File stem: ``plan_name`` as given, else a slug such as ``sand-cay_exact``."""
+    """File stem: ``plan_name`` as given; else the instance file's stem and the method, as
+    ``solve --out`` names the plan JSON (``sand_cay_lonlat_exact``: missions pair with their
+    plan by name, and two instances of one name, e.g. an area with and without wind, keep
+    their missions apart); else (a plan without ``instance_file``) a slug such as
+    ``sand-cay_exact`` of the instance name and the method."""
     if plan_name is not None:
         if not plan_name.strip() or plan_name in (".", "..") or re.search(r"[/\\\x00]", plan_name):
             raise InputError(f"plan name {plan_name!r} is not allowed; "
                              "give a plain file name without '/' or '\\'.")
         return plan_name
+    source, method = plan.get("instance_file"), plan.get("method")
+    if isinstance(source, str) and source.strip() and isinstance(method, str) and method:
+        stem = f"{Path(source).stem}_{method}"
+        if stem.strip() and not re.search(r"[/\\\x00]", stem):
+            return stem
     parts = []
     for key in ("instance", "method"):
         text = unicodedata.normalize("NFKD", str(plan.get(key) or "")).encode("ascii", "ignore").decode()
