@@ -38,7 +38,7 @@ def export_preflight(args, inst, origin) -> None:
 
     preflight(inst.name, inst.crs, origin, args.altitude, inst.sensor.altitude_m if inst.sensor else None,
               args.export)
-    check_output_dir(args.out or ".", "--out")
+    check_output_dir(args.out or ".", "--out" if args.out else "--export without --out writes into the current folder,")
 
 
 def write_solve_outputs(args, inst, result, d: dict, origin, say) -> None:

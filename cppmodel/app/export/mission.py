@@ -207,7 +207,7 @@ def flight_altitude(given: Any, planned: Any, name: str) -> float:
                          "give --altitude in metres above the launch point.")
     low = isinstance(planned, (int, float)) and math.isfinite(planned) and alt < planned * (1 - 1e-9)
     if given is not None and low:
-        raise InputError(f"--altitude {alt:g} m is below the {planned:g} m the rows of plan {name} are spaced for: "
+        raise InputError(f"--altitude {alt:.10g} m is below the {planned:g} m the rows of plan {name} are spaced for: "
                          "the camera's footprint shrinks with height, so its strips would leave gaps; fly at "
                          f"{planned:g} m or higher, or plan the instance with the camera at the altitude you need.")
     return alt
