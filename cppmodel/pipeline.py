@@ -139,18 +139,26 @@ def _sortie_stages(plan: Plan, one_battery: Plan, problem: Problem, graph: Graph
     (in ``cut_s`` seconds; on 1,000 rows a quarter of a second): its search has what is left
     less that much per candidate (two with targets), so the cuts too end within the limit.
     """
-    skipped = "to plan each sortie as a UAV of its own or to choose among the row sets one battery flies"
-    rest = budget.left(started)
+    rest, fleet = budget.left(started), None
     if rest is not None and rest.wall_s is not None:
         keep = cut_s * (2 if problem.prio is not None else 1)
-        rest = Budget(rest.wall_s - keep, rest.iterations) if rest.wall_s > keep else None
-    if rest is not None:
-        plan = sortie_fleet(plan, one_battery, problem, graph, cfg, rest, seed, counted)
-        skipped, rest = "to choose among the row sets one battery flies", budget.left(started)
-    if rest is not None:
-        return set_partition(plan, graph, problem.prio, wall_s=rest.wall_s, max_sets=cfg.limits.flyable_sets)
+        fleet = Budget(rest.wall_s - keep, rest.iterations) if rest.wall_s > keep else None
+    elif rest is not None:
+        fleet = rest
+    skipped = []
+    if fleet is not None:
+        plan = sortie_fleet(plan, one_battery, problem, graph, cfg, fleet, seed, counted)
+        rest = budget.left(started)
+    else:
+        skipped.append("to plan each sortie as a UAV of its own")
+    if rest is not None:  # the set partition cuts nothing after it: what is left is its own
+        plan = set_partition(plan, graph, problem.prio, wall_s=rest.wall_s, max_sets=cfg.limits.flyable_sets)
+    else:
+        skipped.append("to choose among the row sets one battery flies")
+    if not skipped:
+        return plan
     limit = budget.wall_s if limit_s is None else limit_s  # as the user gave it (the rows' choice had a share)
-    return plan.with_(message=f"{plan.message}; the time limit of {limit:g} s left no time {skipped}")
+    return plan.with_(message=f"{plan.message}; the time limit of {limit:g} s left no time {' or '.join(skipped)}")
 
 
 def choose_rows(inst: Instance, progress=None, aside: str = "", wall_s: float | None = None
