@@ -6,7 +6,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from cppmodel.pipeline import Run
-from cppmodel.plans.planfile import file_sha256, with_checksum
+from cppmodel.plans.planfile import area_sha256, file_sha256, with_checksum
 
 if TYPE_CHECKING:
     import pandas
@@ -69,7 +69,7 @@ def plan_dict(run: Run) -> dict:
             for u in plan.uavs],
         "stats": {k: v for k, v in plan.stats.items() if isinstance(v, (int, float, str, type(None)))},
         "instance_sha256": file_sha256(inst.path),
-        **({"area_file": inst.area_file, "area_file_sha256": file_sha256(inst.area_file)} if inst.area_file else {}),
+        **({"area_file": inst.area_file, "area_file_sha256": area_sha256(inst.area_file)} if inst.area_file else {}),
         "cppmodel_version": _version(),
     }
     return with_checksum(d)

@@ -212,6 +212,17 @@ def _ring(coords) -> tuple[Point, ...]:
     return tuple(pts)
 
 
+SIDECARS = (".shx", ".dbf", ".prj", ".cpg", ".qix", ".sbn", ".sbx")  # a Shapefile is read with these beside it
+
+
+def area_files(path: str | Path) -> list[Path]:
+    """The files an area file is read from: itself, and for a Shapefile its sidecars (any case)."""
+    f = Path(path)
+    if f.suffix.lower() != ".shp" or not f.parent.is_dir():
+        return [f]
+    return [f] + sorted(q for q in f.parent.iterdir() if q.stem == f.stem and q.suffix.lower() in SIDECARS)
+
+
 def read_area(path: str | Path, layer: str | int | None = None, feature: int | str | None = None) -> VectorArea:
     """Read one polygon (holes included) from a vector file.
 

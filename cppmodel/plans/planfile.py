@@ -71,6 +71,20 @@ def file_sha256(path: str | Path) -> str | None:
         return None
 
 
+def area_sha256(path: str | Path) -> str | None:
+    """sha256 of an area file and, for a Shapefile, its sidecars (a new ``.prj`` moves the area too);
+    None when one cannot be read."""
+    from cppmodel.area.vector import area_files
+
+    h = hashlib.sha256()
+    for f in area_files(path):
+        sha = file_sha256(f)
+        if sha is None:
+            return None
+        h.update(f"{f.suffix.lower()}:{sha}\n".encode("utf-8"))
+    return h.hexdigest()
+
+
 def verify_plan(d: dict) -> list[str]:
     """Why the plan ``d`` must not be flown (empty when it may be)."""
     status = d.get("status")
@@ -88,7 +102,7 @@ def verify_plan(d: dict) -> list[str]:
         if sha and path and Path(path).is_file() and file_sha256(path) != sha:
             return [f"its instance file {path} changed after the plan was made; solve it again"]
         sha, path = d.get("area_file_sha256"), d.get("area_file")  # the [area] file the polygon came from
-        if sha and path and Path(path).is_file() and file_sha256(path) != sha:
+        if sha and path and Path(path).is_file() and area_sha256(path) != sha:
             return [f"its area file {path} changed after the plan was made (the rows came from it); solve again"]
         graph, plan = _rebuild(d)
         return plan_problems(plan, graph, tol_m=TOL_M, tol_min=TOL_MIN)

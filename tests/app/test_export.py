@@ -499,3 +499,15 @@ def test_each_uav_has_one_colour_in_every_output(tmp_path):
     (path,) = export_plan(plan, "geojson", tmp_path)
     strokes = [f["properties"]["stroke"] for f in features(path, "route")]
     assert strokes == [uav_colour(u["uav"]) for u in plan["uavs"] if u["route"]]
+
+
+def test_a_renamed_target_is_other_missions(tmp_path):
+    """The map formats draw the targets, area, rows and names: a plan that differs only there is other
+    missions, and its export removes the first's map (a GeoJSON still naming the old target was kept
+    as part of the new set)."""
+    first = export_plan(cay_plan(), "geojson", tmp_path)
+    renamed = copy.deepcopy(cay_plan())
+    renamed["targets"][0]["name"] = "Beacon"
+    lines = []
+    export_plan(renamed, "qgc", tmp_path, say=lines.append)
+    assert not first[0].exists() and len(lines) == 1

@@ -295,3 +295,21 @@ def test_an_edited_area_file_is_seen(tmp_path):
     area.write_text(area.read_text(encoding="utf-8").replace("114.4", "114.5", 1), encoding="utf-8")
     assert verify_plan(d) == [f"its area file {area.resolve()} changed after the plan was made (the rows came "
                               "from it); solve again"]
+
+
+def test_a_shapefiles_new_prj_is_an_edited_area(tmp_path):
+    """A Shapefile is read with its sidecars: a new .prj moves the area (another CRS), so the plan's
+    area_file_sha256 covers them and export refuses the plan afterwards (only the .shp was hashed)."""
+    from shapely.geometry import Polygon
+
+    from cppmodel.app.report import plan_dict
+    from cppmodel.area.reader import parse_instance
+    from cppmodel.pipeline import run
+
+    from area.test_vector import BASE, HOLE, SHELL, ogr
+    shp = ogr(tmp_path / "cay.shp", "ESRI Shapefile", [Polygon(SHELL, [HOLE])], ["Cay"])
+    inst = parse_instance(dict(BASE, area={"file": "cay.shp"}), str(tmp_path / "cay.toml"))
+    d = plan_dict(run(inst, "exact"))
+    assert d["area_file"] == str(shp.resolve()) and d["area_file_sha256"]
+    (tmp_path / "cay.prj").write_text((tmp_path / "cay.prj").read_text() + " ", encoding="utf-8")
+    assert verify_plan(d) and "its area file" in verify_plan(d)[0]

@@ -111,17 +111,21 @@ def mission_files(m: Mission, fmt: str, out: Path, firmware: str = "px4") -> lis
 EXTENSIONS = {"qgc": ".plan", "wpl": ".waypoints", "kml": ".kml", "geojson": ".geojson"}
 
 
-def _identity(plan: dict, m: Mission, altitude_m: float | None) -> str:
-    """Which missions these are: a hash of what they are made of, the routes (with their speeds and
-    sorties), the wind, the launch point on the map (so the frame and origin) and the altitude.
+VOLATILE = ("solve_seconds", "message", "stats", "plan_sha256", "cppmodel_version", "instance_sha256",
+            "area_file_sha256")  # what differs between two solves of the same plan, and draws nothing
 
-    Solving the same instance again gives the same routes: its formats are one set, kept side by
-    side (the plan's own ``plan_sha256`` differs by its solve time). Another altitude or origin
-    is another set: exported into the folder, it removes the files of the first.
+
+def _identity(plan: dict, m: Mission, altitude_m: float | None) -> str:
+    """Which missions these are: a hash of the plan as the files draw it (routes, speeds, sorties,
+    wind, area, rows, targets, names: every key but :data:`VOLATILE`), of the launch point on the
+    map (so the frame and origin) and of the altitude.
+
+    Solving the same instance again gives the same plan but for its solve time and checksum: its
+    formats are one set, kept side by side. Another altitude or origin, or a renamed target, is
+    another set: exported into the folder, it removes the files of the first.
     """
-    uavs = [[u.get("uav"), u.get("route"), u.get("speed_m_per_s"), u.get("sorties")]
-            for u in plan.get("uavs") or [] if isinstance(u, dict)]
-    what = {"uavs": uavs, "wind": plan.get("wind_m_per_s"), "launch": [round(c, 9) for c in m.launch],
+    what = {"plan": {k: v for k, v in plan.items() if k not in VOLATILE},
+            "launch": [round(c, 9) for c in m.launch],
             "altitude": altitude_m if altitude_m is not None else plan.get("altitude_m")}
     return hashlib.sha256(json.dumps(what, sort_keys=True, default=str).encode("utf-8")).hexdigest()
 

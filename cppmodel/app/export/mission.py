@@ -131,8 +131,8 @@ def _converter(plan: dict, name: str, origin: Sequence[float] | None) -> Callabl
         recorded = plan.get("origin_lonlat")  # the --origin that solve --export was given, if any
         if isinstance(recorded, list) and len(recorded) == 2:
             if origin is not None and max(abs(float(a) - float(b)) for a, b in zip(origin, recorded)) > 1e-9:
-                raise InputError(f"--origin {origin[0]:g},{origin[1]:g} contradicts plan {name}'s origin_lonlat "
-                                 f"{recorded[0]:g},{recorded[1]:g}, where solve --export put its missions (the "
+                raise InputError(f"--origin {origin[0]:.10g},{origin[1]:.10g} contradicts plan {name}'s origin_lonlat "
+                                 f"{recorded[0]:.10g},{recorded[1]:.10g}, where solve --export put its missions (the "
                                  "folder would hold missions of two places); leave --origin out, or solve again "
                                  "with the new origin.")
             origin = recorded
