@@ -183,3 +183,83 @@ def test_sigterm_stops_a_campaign_in_one_line(tmp_path):
     again = _cli("bench", str(g), "--out", str(out), "--quiet", "--workers", "1")
     assert again.returncode == 0, again.stderr
     assert len(pd.read_csv(out / "results.csv")) == 6
+
+
+def test_results_keep_integers_beside_a_failed_task(tmp_path):
+    """A failed task has no rows or seed: the others' stay integers in results.csv (1000.0 and 3.0
+    had been written once a campaign held a failure)."""
+    from cppmodel.app.campaign.folder import assemble, save_task
+
+    rows3 = str(DATA / "tiny_rows3.toml")
+    save_task(tmp_path, "a", Task(rows3, "gd", 2, 1, 3), {"status": "feasible", "makespan_min": 5.0, "rows": 1000})
+    save_task(tmp_path, "b", Task(rows3, "exact", 2, 1), {"status": "error", "message": "boom"})
+    assemble(tmp_path)
+    text = (tmp_path / "results.csv").read_text(encoding="utf-8")
+    got = pd.read_csv(tmp_path / "results.csv")
+    assert got.rows.tolist()[0] == 1000 and ",1000," in text and ",3," in text and "1000.0" not in text
+
+
+def test_a_campaign_plan_names_the_area_file_the_client_sent(tmp_path):
+    """A task's area file is solved from a copy in a folder of the worker's own, deleted after: the plan
+    names the client's file with the sha256 of the bytes sent (it had named the deleted copy, with no
+    sha256, so an edited area was never seen), and export refuses it once that file changes."""
+    from cppmodel.app.campaign.engine import _shipped
+    from cppmodel.app.campaign.worker import solve_task
+    from cppmodel.plans.planfile import verify_plan
+
+    geo = ROOT / "instances" / "geo"
+    for name in ("sand_cay_geojson.toml", "sand_cay.geojson"):
+        shutil.copy(geo / name, tmp_path / name)
+    inst = tmp_path / "sand_cay_geojson.toml"
+    data = inst.read_bytes()
+    _, plan = solve_task(_shipped(Task(str(inst), "exact", 2, 1), data), data)
+    area = tmp_path / "sand_cay.geojson"
+    assert plan["area_file"] == str(area.resolve()) and plan["area_file_sha256"] and verify_plan(plan) == []
+    area.write_text(area.read_text(encoding="utf-8").replace("114.4", "114.5", 1), encoding="utf-8")
+    assert "its area file" in verify_plan(plan)[0]
+
+
+def test_the_code_hash_is_the_same_in_a_wheel_and_ignores_editor_files(tmp_path, monkeypatch):
+    """A wheel installs models/ as cppmodel/models (hashed twice before, so switching installs reran a
+    campaign); an editor's lock file (a dangling '.#x.py' link) had raised FileNotFoundError."""
+    import importlib.util
+
+    import cppmodel.app.campaign.task as task
+
+    here = task.code_sha256()
+    wheel = tmp_path / "site" / "cppmodel"
+    shutil.copytree(ROOT / "cppmodel", wheel, ignore=shutil.ignore_patterns("__pycache__"))
+    shutil.copytree(ROOT / "models", wheel / "models", ignore=shutil.ignore_patterns("__pycache__"))
+    (wheel / ".#pipeline.py").symlink_to(tmp_path / "nowhere")
+    real = importlib.util.find_spec
+
+    def spec(name, *a):
+        got = real(name, *a)
+        if name in ("cppmodel", "cppmodel.models"):
+            loc = wheel if name == "cppmodel" else wheel / "models"
+            return type("Spec", (), {"submodule_search_locations": [str(loc)]})()
+        return got
+
+    monkeypatch.setattr(importlib.util, "find_spec", spec)
+    task.code_sha256.cache_clear()
+    try:
+        assert task.code_sha256() == here
+    finally:
+        task.code_sha256.cache_clear()
+
+
+def test_a_folder_removed_under_a_client_is_not_removed_again(tmp_path):
+    """A folder deleted and made again under a running client is another lock: the first client's
+    clean-up leaves the new folder (it had unlinked the second client's lock and removed its folder)."""
+    pytest.importorskip("fcntl")
+    from cppmodel.app.campaign.folder import one_client
+
+    out = tmp_path / "camp"
+    first, second = one_client(out), one_client(out)
+    first.__enter__()
+    shutil.rmtree(out)  # the user removes the folder under the first client
+    second.__enter__()  # a second client makes it again, and holds its lock
+    first.__exit__(None, None, None)
+    assert (out / ".lock").exists()  # the second's folder and lock stay
+    second.__exit__(None, None, None)
+    assert not out.exists()  # the second made it and ran nothing: its own clean-up removes it

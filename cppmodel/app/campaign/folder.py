@@ -32,8 +32,11 @@ def write_manifest(out: Path, keys: list[str]) -> None:
 @contextmanager
 def one_client(out: Path) -> Iterator[None]:
     """Hold ``out/.lock`` while the campaign runs: a second client on the same folder is refused in one
-    sentence (both would run every task). The lock is the kernel's (``flock``): a client killed,
-    even by SIGKILL, leaves none behind. Without ``fcntl`` (Windows) nothing is locked."""
+    sentence (both would run every task). The lock is the kernel's (``flock``, on a local file
+    system): a client killed, even by SIGKILL, leaves none behind. The lock held is checked to be
+    the file at ``out/.lock`` (a folder deleted and made again under a running client is another
+    lock), and the folder this call made is removed only while that still holds. Without
+    ``fcntl`` (Windows) nothing is locked."""
     try:
         import fcntl
     except ImportError:
@@ -41,7 +44,8 @@ def one_client(out: Path) -> Iterator[None]:
         return
     created = not out.exists()
     out.mkdir(parents=True, exist_ok=True)
-    with open(out / ".lock", "a+", encoding="utf-8") as f:
+    lock = out / ".lock"
+    with open(lock, "a+", encoding="utf-8") as f:
         try:
             fcntl.flock(f, fcntl.LOCK_EX | fcntl.LOCK_NB)
         except OSError:
@@ -49,6 +53,9 @@ def one_client(out: Path) -> Iterator[None]:
             who = f.read().strip()
             raise InputError(f"{out}: another client runs this campaign now{f' (process {who})' if who else ''}; "
                              "wait for it to end, or stop it, then run this command again (it resumes).") from None
+        if not _same_file(f, lock):
+            raise InputError(f"{out}: the campaign folder was removed or replaced as this client started; run "
+                             "the command again.")
         f.seek(0)
         f.truncate()
         f.write(f"{os.getpid()}\n")
@@ -56,10 +63,22 @@ def one_client(out: Path) -> Iterator[None]:
         try:
             yield
         finally:
-            if created and [q.name for q in out.iterdir()] == [".lock"]:  # nothing ran: no folder left behind
-                (out / ".lock").unlink()
-                out.rmdir()
+            try:
+                if created and _same_file(f, lock) and [q.name for q in out.iterdir()] == [".lock"]:
+                    lock.unlink()  # nothing ran: no folder left behind
+                    out.rmdir()
+            except OSError:
+                pass  # the folder changed under us: leave it as it is
             fcntl.flock(f, fcntl.LOCK_UN)
+
+
+def _same_file(f, path: Path) -> bool:
+    """Whether the open file ``f`` is the one at ``path`` now."""
+    try:
+        a, b = os.fstat(f.fileno()), os.stat(path)
+    except OSError:
+        return False
+    return (a.st_dev, a.st_ino) == (b.st_dev, b.st_ino)
 
 
 def done(task_file: Path, retry: tuple[str, ...]) -> bool:
@@ -114,7 +133,8 @@ def assemble(out_dir: str | os.PathLike[str]) -> pd.DataFrame:
         raise InputError(f"{out}: not a campaign folder (it has neither campaign.json nor tasks/).")
     keys = _manifest_keys(manifest) if manifest.is_file() else sorted(p.stem for p in tasks.glob("*.json"))
     rows = [_task_row(tasks / f"{k}.json") for k in keys if (tasks / f"{k}.json").is_file()]
-    frame = pd.DataFrame(rows, columns=COLUMNS)  # a row of an older campaign lacks the newer columns: blank.astype({c: "Int64" for c in ("uavs", "operators", "seed", "rows")})
+    frame = pd.DataFrame(rows, columns=COLUMNS)  # a row of an older campaign lacks the newer columns: blank
+    frame = frame.astype({c: "Int64" for c in ("uavs", "operators", "seed", "rows")})  # integers, blanks kept
     library().write_csv(out / "results.csv", frame)
     return frame
 

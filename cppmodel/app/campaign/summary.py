@@ -60,8 +60,9 @@ UNITS = ("Per config, method, family (blank: an instance file of the grid), rows
          "tasks: `makespan_min` is the median makespan in minutes (`_mean_min`, `_best_min`, `_worst_min`: its "
          "mean, least and largest), `gap` the median of (makespan - bound) / makespan and `above_best` of the "
          "makespan's excess over the best one of its instance and fleet in the campaign, both fractions "
-         "(0.05 = 5 %; `_mean`, `_max` as named); `wall_seconds` and `solve_seconds` medians in seconds "
-         "(`wall_max_seconds` the largest), `peak_mb` the largest peak memory in MB.")
+         "(0.05 = 5 %; `_mean`, `_max` as named). Over all tasks, the failed ones too (a timeout's time "
+         "counts): `wall_seconds` and `solve_seconds` medians in seconds (`wall_max_seconds` the "
+         "largest), `peak_mb` the largest peak memory in MB.")
 
 
 def summarize(frame: pd.DataFrame) -> pd.DataFrame:

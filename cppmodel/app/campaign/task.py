@@ -40,12 +40,20 @@ def code_sha256() -> str:
     """
     import importlib.util
 
-    h = hashlib.sha256()
-    for pkg in ("cppmodel", "cppmodel.models"):
+    def where(pkg: str) -> list[Path]:
         spec = importlib.util.find_spec(pkg)
-        for base in (spec.submodule_search_locations or []) if spec is not None else []:
-            for f in sorted(Path(base).rglob("*.py")):
-                h.update(f"{pkg}/{f.relative_to(base).as_posix()}\0".encode("utf-8") + f.read_bytes() + b"\0")
+        return [Path(b).resolve() for b in (spec.submodule_search_locations or [])] if spec is not None else []
+
+    models = where("cppmodel.models")  # inside the package in a wheel, beside it in a checkout: hashed once
+    h = hashlib.sha256()
+    for pkg, bases in (("cppmodel", where("cppmodel")), ("cppmodel.models", models)):
+        for base in bases:
+            for f in sorted(base.rglob("*.py")):
+                rel = f.relative_to(base)
+                if (pkg == "cppmodel" and any(f.resolve().is_relative_to(m) for m in models)) or \
+                        any(part.startswith(".") for part in rel.parts) or not f.is_file():
+                    continue  # the models' own entry; an editor's lock or backup file; a dangling link
+                h.update(f"{pkg}/{rel.as_posix()}\0".encode("utf-8") + f.read_bytes() + b"\0")
     return h.hexdigest()
 
 
@@ -148,9 +156,6 @@ def _contents(path: str, mtime_ns: int, size: int) -> tuple[bytes, str]:
     return data, hashlib.sha256(data).hexdigest()
 
 
-SIDECARS = (".shx", ".dbf", ".prj", ".cpg", ".qix", ".sbn", ".sbx")  # a Shapefile is read with these beside it
-
-
 def named_paths(task: Task, data: bytes) -> list[Path]:
     """The files a task reads besides its instance: the instance's ``[area] file`` (relative to the
     instance file; a Shapefile with its sidecars) and the model files its config names (``model =
@@ -159,8 +164,9 @@ def named_paths(task: Task, data: bytes) -> list[Path]:
     area_file = _area_file(data)
     if area_file is not None:
         f = Path(task.path).parent / area_file
-        names += [f] + (sorted(q for q in f.parent.iterdir() if q.stem == f.stem and q.suffix.lower() in SIDECARS)
-                        if f.suffix.lower() == ".shp" and f.parent.is_dir() else [])
+        from cppmodel.area.vector import area_files
+
+        names += area_files(f)
     names += [Path(t["model"]) for t in task.config.values() if _model_file(t)]
     return names
 

@@ -33,25 +33,38 @@ def solve_task(task: Task, data: bytes) -> tuple[dict, dict]:
         inst = lib.parse_instance(d, task.path).with_fleet(task.uavs, task.operators)
         result = lib.run(inst, task.method, lib.parse_config(config, task.config_name, lib.registry.SECTIONS),
                          seed=task.seed or 0)
+        plan = lib.plan_dict(result)  # while the files are there: the area file's sha256 is of the bytes shipped
+        shipped = {str(Path(w).resolve()): name for name, w in _where(task, Path(tmp)).items()}
+    if plan.get("area_file") in shipped:  # named as the client knows it, not as the deleted copy
+        from cppmodel.plans.planfile import with_checksum
+
+        plan = with_checksum({**plan, "area_file": str(Path(shipped[plan["area_file"]]).resolve())})
     p = result.plan
     return ({"status": p.status, "makespan_min": p.makespan_min, "bound_min": p.bound_min, "gap": p.gap,
              "solve_seconds": p.solve_seconds, "message": p.message, "rows": result.graph.n_rows,
              "synthetic": inst.synthetic,
-             "targets_first": bool(inst.targets) and lib.registry.get(task.method).targets != "ignore"},
-            lib.plan_dict(result))
+             "targets_first": bool(inst.targets) and lib.registry.get(task.method).targets != "ignore"}, plan)
+
+
+def _where(task: Task, folder: Path) -> dict[str, str]:
+    """Where under ``folder`` each file the task carries is written: {its name on the client: here}
+    (each folder's files together: a Shapefile's sidecars stay beside it)."""
+    where: dict[str, str] = {}
+    groups: dict[str, Path] = {}
+    for name, _ in task.files:
+        p = Path(name)
+        sub = groups.setdefault(str(p.parent), folder / str(len(groups)))
+        where[name] = str(sub / p.name)
+    return where
 
 
 def _with_files(task: Task, d: dict, folder: Path) -> tuple[dict, dict]:
-    """The instance dict and the config with the files they name written under ``folder`` (each
-    folder's files together: a Shapefile's sidecars stay beside it) and named there."""
-    where = {}
-    groups: dict[str, Path] = {}
+    """The instance dict and the config with the files they name written under ``folder``
+    (:func:`_where`) and named there."""
+    where = _where(task, folder)
     for name, blob in task.files:
-        p = Path(name)
-        sub = groups.setdefault(str(p.parent), folder / str(len(groups)))
-        sub.mkdir(exist_ok=True)
-        (sub / p.name).write_bytes(blob)
-        where[name] = str(sub / p.name)
+        Path(where[name]).parent.mkdir(exist_ok=True)
+        Path(where[name]).write_bytes(blob)
     area = d.get("area")
     if isinstance(area, dict) and isinstance(area.get("file"), str):
         f = str(Path(task.path).parent / area["file"])
