@@ -112,8 +112,8 @@ def test_the_fleet_of_sorties_leaves_time_for_its_cut(monkeypatch):
     monkeypatch.setattr(pipeline, "set_partition", lambda *a, **k: parts.append(k["wall_s"]) or real_partition(*a, **k))
     monkeypatch.setattr(pipeline, "_sortie_stages", lambda *a: real_stages(*a[:-1], 1e6))
     r = run(inst, "fast", time_limit_s=30.0)
-    assert seen == [] and "the time limit of 30 s left no time to plan each sortie as a UAV of its own" in r.plan.message
-    assert len(parts) == 1 and parts[0] > 20  # the set partition, which cuts nothing after it, still runs
+    assert seen == [] and "left no time to plan each sortie as a UAV of its own" in r.plan.message
+    assert "the time limit of 30 s" in r.plan.message and len(parts) == 1 and parts[0] > 20  # the set partition, which cuts nothing after it, still runs
     assert "row sets" not in r.plan.message.split("left no time")[1]
 
 

@@ -79,7 +79,8 @@ def expand_grid(path: str | Path, out_dir: str | Path | None = None, *, config: 
     files = {f.stem: f for f in _config_files(path, g, config)}
     for name, d in configs:  # a named solver is checked before any work
         if any(t.config_name == name and lib.registry.get(t.method).uses_solver for t in tasks):
-            lib.check_solver(lib.parse_config(d, name, lib.registry.SECTIONS).solver, f"solver.name in {files.get(name, name)}")
+            cfg = lib.parse_config(d, name, lib.registry.SECTIONS)
+            lib.check_solver(cfg.solver, f"solver.name in {files.get(name, name)}")
     return tasks
 
 
