@@ -511,3 +511,15 @@ def test_a_renamed_target_is_other_missions(tmp_path):
     lines = []
     export_plan(renamed, "qgc", tmp_path, say=lines.append)
     assert not first[0].exists() and len(lines) == 1
+
+
+def test_a_route_in_sorties_is_drawn_sortie_by_sortie():
+    """The map of a route that lands between sorties: each sortie's sweep solid, its legs out of and
+    back to the launch point dotted (the legs between sorties had been drawn solid, as sweeps)."""
+    from cppmodel.app.export.maps import route_pieces
+
+    home, a, b, c, d = (0, 0), (1, 0), (2, 0), (5, 5), (6, 5)
+    sweeps, flights = route_pieces([home, a, b, home, c, d, home])
+    assert sweeps == [[a, b], [c, d]]
+    assert flights == [[home, a], [b, home], [home, c], [d, home]]
+    assert route_pieces([home, a, home]) == ([], [[home, a], [a, home]])

@@ -83,8 +83,8 @@ def kml(m: Mission) -> str:
     for i, segment in enumerate(m.rows):
         _kml_geometry(rows, f"Row {i}", "row", "LineString", segment)
     for u in m.uavs:
-        info = ", ".join(f"{k} {u[k]}" for k in ("launch_delay_min", "time_min", "flight_min")
-                         if u.get(k) is not None)
+        info = ", ".join(f"{k} {u[k]}" for k in ("launch_delay_min", "time_min", "flight_min", "sorties")
+                         if u.get(k) not in (None, []))
         _kml_geometry(routes, f"UAV {u['uav']}", f"uav{u['uav']}", "LineString", u["lonlat"], m.altitude, info)
     _kml_geometry(doc, "Launch", "launch", "Point", [m.launch])
     for t in m.targets:
@@ -121,11 +121,27 @@ def geojson(m: Mission) -> dict:
     return {"type": "FeatureCollection", "name": m.stem, "features": features}
 
 
+def route_pieces(coords: list) -> tuple[list[list], list[list]]:
+    """A route's points cut where it lands at its start (the launch point: a battery swap): the
+    sweeps of its sorties (drawn solid) and each sortie's legs out of and back to the launch
+    point (dotted)."""
+    home = coords[0]
+    at = [i for i, p in enumerate(coords) if max(abs(p[0] - home[0]), abs(p[1] - home[1])) < 1e-9]
+    sweeps, flights = [], []
+    for a, b in zip(at, at[1:]):
+        if b - a < 2:
+            continue
+        flights += [coords[a:a + 2], coords[b - 1:b + 1]]
+        if b - a > 2:
+            sweeps.append(coords[a + 1:b])
+    return sweeps, flights
+
+
 def plot_geojson(geojson_path, png_path, title: str | None = None) -> Path:
     """Draw an exported GeoJSON file (area, rows, routes, launch, targets) as a PNG.
 
-    Routes keep their ``stroke`` colour; each route's first and last legs (to and
-    from the launch point) are dotted. The axes are longitude and latitude, with the
+    Routes keep their ``stroke`` colour; each sortie's legs out of and back to the launch
+    point are dotted (:func:`route_pieces`). The axes are longitude and latitude, with the
     ground's aspect ratio at the plan's mean latitude.
 
     Returns
@@ -172,11 +188,12 @@ def plot_geojson(geojson_path, png_path, title: str | None = None) -> Path:
             ax.plot(*zip(*coords), color="0.6", lw=0.8, label=once("row"))
         elif kind == "route" and len(coords) >= 2:
             c = props.get("stroke") or "0.2"
-            xs, ys = zip(*coords)
-            ax.plot(xs[1:-1], ys[1:-1], color=c, lw=2, label=f"UAV {props.get('uav')}")
-            for leg in (slice(0, 2), slice(-2, None)):
-                ax.plot(xs[leg], ys[leg], color=c, ls=":", lw=1.5)
-            lats += ys
+            sweeps, flights = route_pieces(coords)
+            for n, piece in enumerate(sweeps):
+                ax.plot(*zip(*piece), color=c, lw=2, label=f"UAV {props.get('uav')}" if n == 0 else "_")
+            for leg in flights:
+                ax.plot(*zip(*leg), color=c, ls=":", lw=1.5)
+            lats += [p[1] for p in coords]
             legs = True
         elif kind == "launch":
             ax.plot(*coords, marker="^", color="black", ms=10, ls="none", label=once("launch"))
