@@ -28,7 +28,7 @@ from cppmodel.methods.base import Method, Problem
 from cppmodel.modeling.solvers import PROVEN_GAP
 from cppmodel.plans.checker import plan_problems
 from cppmodel.plans.plan import Plan, no_plan, relative_gap
-from cppmodel.plans.targets import priority_rows, target_reports, targets_first_ok, unshareable
+from cppmodel.plans.targets import priority_rows, target_reports, targets_first_ok, unowned, unshareable
 from cppmodel.routing.split import unflyable_row
 from cppmodel.sortieplan import in_sorties, sortie_fleet
 from cppmodel.sortiesets import set_partition
@@ -92,7 +92,8 @@ def run(inst: Instance, method: str, cfg: Config | None = None, *, seed: int = 0
     problem = Problem(inst.name, solve_graph, prio if m.targets != "ignore" else None, cfg.solver, progress,
                       lambda name: registry.params_for(registry.get(name), cfg), graph if sorties else None,
                       inst.path)
-    why = unflyable_row(graph) or (unshareable(problem.prio, graph.uavs) if m.targets != "ignore" else None)
+    why = unflyable_row(graph) or (unshareable(problem.prio, graph.uavs) or unowned(problem.prio, graph)
+                                   if m.targets != "ignore" else None)
     if why:  # the same answer from every method, before any work
         plan = no_plan(instance=inst.name, method=method, status="infeasible", message=why)
         return Run(inst, sweep, graph, plan, rule)

@@ -86,6 +86,66 @@ def unshareable(prio: PriorityRows | None, uavs: int) -> str | None:
             "whole by one UAV): add UAVs or raise the cap.")
 
 
+def unowned(prio: PriorityRows | None, graph: Graph) -> str | None:
+    """The sentence saying why no owners can fly the target rows, or None: with battery swaps and
+    mixed airspeeds, a target row can be owned only by a UAV that flies it out and back in one
+    sortie, and those UAVs may lack the room for its targets under ``max_per_uav`` (the
+    methods had answered ``no_solution`` or ``infeasible`` after their work). Decided by
+    :func:`_owned` within ``SHARE_NODES`` states, else left to the methods (None)."""
+    cap = None if prio is None else prio.max_per_uav
+    if cap is None or not prio.rows or not graph.multi_sortie or len(set(graph.airspeed.tolist())) < 2:
+        return None
+    lim = graph.max_flight_time_min
+    able = [[k for k in range(graph.uavs) if min(graph.flight(k, [(r, v)]) for v in (False, True)) <= lim + 1e-9]
+            for r in prio.rows]
+    if any(not a for a in able) or all(len(a) == graph.uavs for a in able):
+        return None  # a row no UAV flies: unflyable_row says so; every UAV able: unshareable decides
+    if _owned(list(prio.counts), able, cap, graph.airspeed.tolist()) is not False:
+        return None
+    narrow = [r for r, a in zip(prio.rows, able) if len(a) < graph.uavs]
+    fast = sorted({k + 1 for r, a in zip(prio.rows, able) if r in narrow for k in a})
+    return (f"target row{'s' * (len(narrow) > 1)} {', '.join(map(str, narrow))} can be owned only by UAV"
+            f"{'s' * (len(fast) > 1)} {', '.join(map(str, fast))}, fast enough to fly "
+            f"{'each' if len(narrow) > 1 else 'it'} out and back within max_flight_time_min = {lim:g}, and the "
+            f"targets cannot be shared with at most priority.max_targets_per_uav = {cap} each (a target row is "
+            "flown whole by its owner): raise the battery or the cap, or add fast UAVs.")
+
+
+def _owned(counts: list[int], able: list[list[int]], cap: int, speed: list[float]) -> bool | None:
+    """Whether each target row can go to one of its ``able`` UAVs within ``cap`` targets each: a
+    depth-first search (a loop: a thousand rows are a thousand levels), rows with the fewest able
+    UAVs first, UAVs of one speed and load one choice; None past ``SHARE_NODES`` states."""
+    order = sorted(range(len(counts)), key=lambda i: (len(able[i]), -counts[i]))
+    loads = [0] * len(speed)
+
+    def options(i: int) -> list[int]:
+        seen, out = set(), []
+        for k in able[i]:
+            if loads[k] + counts[i] <= cap and (speed[k], loads[k]) not in seen:
+                seen.add((speed[k], loads[k]))
+                out.append(k)
+        return out
+
+    stack, placed, nodes = [options(order[0])], [], 0
+    while stack:
+        if not stack[-1]:  # no UAV left for this row: undo the row before it
+            stack.pop()
+            if placed:
+                k, i = placed.pop()
+                loads[k] -= counts[i]
+            continue
+        nodes += 1
+        if nodes > SHARE_NODES:
+            return None
+        k, i = stack[-1].pop(), order[len(placed)]
+        loads[k] += counts[i]
+        placed.append((k, i))
+        if len(placed) == len(order):
+            return True
+        stack.append(options(order[len(placed)]))
+    return False
+
+
 def _first_fit(counts: list[int], cap: int) -> int:
     """Owners that first fit needs for ``counts`` (decreasing) within ``cap``: at least the fewest."""
     loads: list[int] = []

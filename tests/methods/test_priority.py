@@ -242,6 +242,53 @@ def test_unshareable_agrees_with_every_owner_assignment():
     assert unshareable(PriorityRows((0,), (False,), (9,), None), 1) is None
 
 
+def test_owners_able_to_fly_their_rows_agree_with_every_assignment():
+    """With battery swaps and mixed speeds a target row can be owned only by a UAV that flies it in
+    one sortie: plans.targets._owned against listing every assignment of rows to able UAVs."""
+    import itertools
+
+    from cppmodel.plans.targets import _owned
+
+    rng = np.random.default_rng(11)
+    said = 0
+    for _ in range(400):
+        v, uavs, cap = int(rng.integers(1, 6)), int(rng.integers(2, 5)), int(rng.integers(1, 4))
+        counts = [int(c) for c in rng.integers(1, 3, v)]
+        speed = [float(x) for x in rng.choice([9.0, 15.0], uavs)]
+        able = [[k for k in range(uavs) if speed[k] == 15.0 or rng.random() < 0.4] or [0] for _ in range(v)]
+        brute = any(all(sum(c for c, o in zip(counts, own) if o == k) <= cap for k in range(uavs))
+                    for own in itertools.product(*able))
+        assert _owned(counts, able, cap, speed) is brute, (counts, able, cap, speed)
+        said += not brute
+    assert 30 < said < 370
+
+
+def test_targets_only_fast_uavs_can_own_are_infeasible_before_any_work():
+    """Speeds 9 and 15 m/s, a battery only the fast UAVs fly three target rows with, one target a UAV:
+    every targets-first method says infeasible with the same sentence (fast and priority had said
+    no_solution after their work, priority-exact infeasible with a vaguer one)."""
+    from dataclasses import replace
+
+    from conftest import graph_of, parallel_rows
+    from cppmodel.pipeline import run
+
+    rng = np.random.default_rng(16)
+    n = int(rng.integers(6, 12))
+    rows = parallel_rows(rng, n)
+    uavs = int(rng.integers(2, 4))
+    speeds = [float(x) for x in rng.choice([9.0, 15.0], uavs)]
+    k = int(rng.integers(2, 5))
+    targets = tuple({"name": f"t{i}", "position": [(rows[r][0][0] + rows[r][1][0]) / 2, rows[r][0][1]],
+                     "priority": i + 1} for i, r in enumerate(rng.choice(n, k, replace=False)))
+    inst = rows_instance(rows, uavs=uavs, operators=1, targets=targets, speed=speeds)
+    g = graph_of(inst)
+    lim = 1.02 * max(min(g.flight(j, [(r, False)]) for j in range(uavs)) for r in range(n))
+    inst = replace(inst, fleet=replace(inst.fleet, max_flight_time_min=lim, battery_swap_min=2.0))
+    said = {m: run(inst, m, Config(max_targets_per_uav=1)).plan for m in ("priority-exact", "fast", "priority")}
+    assert {p.status for p in said.values()} == {"infeasible"} and len({p.message for p in said.values()}) == 1
+    assert "can be owned only by UAVs 2, 3, fast enough" in said["fast"].message
+
+
 def test_unshareable_is_quick_and_right_where_a_plain_search_explodes():
     """Cases the review found: 25 rows of 3 targets for 8 UAVs of at most 10 (the sum fits, no packing
     does: a plain search took 78 s), 1,200 target rows (a recursion per row raised RecursionError),
