@@ -41,13 +41,14 @@ class Budget:
         """A clock running from now against this budget (``progress`` gets a line now and then)."""
         return Clock(self, progress)
 
-    def left(self, since: float) -> "Budget | None":
+    def left(self, since: float, keep: float = 0.0) -> "Budget | None":
         """What is left of this budget when it has been spent since ``since`` (a ``time.perf_counter()``
-        reading): the same iterations and the wall seconds not yet used; None when none are left,
-        this budget itself without a wall limit. How a run's later stages share one limit."""
+        reading), ``keep`` seconds more kept back for work that follows: the same iterations and the
+        wall seconds not yet used; None when none are left, this budget itself without a wall
+        limit. How a run's later stages share one limit."""
         if self.wall_s is None:
             return self
-        rest = self.wall_s - (time.perf_counter() - since)
+        rest = self.wall_s - (time.perf_counter() - since) - keep
         return Budget(rest, self.iterations) if rest > 0 else None
 
 

@@ -140,18 +140,13 @@ def _sortie_stages(plan: Plan, one_battery: Plan, problem: Problem, graph: Graph
     (in ``cut_s`` seconds; on 1,000 rows a quarter of a second): its search has what is left
     less that much per candidate (two with targets), so the cuts too end within the limit.
     """
-    rest, fleet = budget.left(started), None
-    if rest is not None and rest.wall_s is not None:
-        keep = cut_s * (2 if problem.prio is not None else 1)
-        fleet = Budget(rest.wall_s - keep, rest.iterations) if rest.wall_s > keep else None
-    elif rest is not None:
-        fleet = rest
+    fleet = budget.left(started, cut_s * (2 if problem.prio is not None else 1))
     skipped = []
     if fleet is not None:
         plan = sortie_fleet(plan, one_battery, problem, graph, cfg, fleet, seed, counted)
-        rest = budget.left(started)
     else:
         skipped.append("to plan each sortie as a UAV of its own")
+    rest = budget.left(started)
     if rest is not None:  # the set partition cuts nothing after it: what is left is its own
         plan = set_partition(plan, graph, problem.prio, wall_s=rest.wall_s, max_sets=cfg.limits.flyable_sets)
     else:

@@ -8,6 +8,7 @@ traceback. A :class:`Table` is a dict seen from a file at a key prefix; ``sub`` 
 
 from __future__ import annotations
 
+import json
 import math
 import tomllib
 from dataclasses import MISSING, fields
@@ -41,15 +42,28 @@ def read_toml(path: str | Path, what: str = "instance") -> dict:
         raise InputError(f"{path}: not valid TOML ({exc}).") from None
 
 
-def _shown(v) -> str:
-    """A value as the file wrote it: TOML's ``true``/``false`` for booleans, else Python's repr."""
+def toml_value(v, text=None) -> str:
+    """A value as one line of TOML (booleans ``true``/``false``, arrays, inline tables); strings
+    through ``text`` (default: TOML's double quotes)."""
     if isinstance(v, bool):
         return "true" if v else "false"
+    if isinstance(v, str):
+        return text(v) if text is not None else json.dumps(v, ensure_ascii=False)
+    if isinstance(v, dict):
+        return "{" + ", ".join(f"{toml_key(k)} = {toml_value(x, text)}" for k, x in v.items()) + "}"
     if isinstance(v, (list, tuple)):
-        return "[" + ", ".join(map(_shown, v)) + "]"
-    if isinstance(v, dict):  # an inline table
-        return "{" + ", ".join(f"{k} = {_shown(x)}" for k, x in v.items()) + "}"
+        return "[" + ", ".join(toml_value(x, text) for x in v) + "]"
     return repr(v)
+
+
+def toml_key(k: str) -> str:
+    """A key as TOML writes it: bare where it may be, else quoted."""
+    return k if k and all(c.isalnum() or c in "-_" for c in k) else json.dumps(k, ensure_ascii=False)
+
+
+def _shown(v) -> str:
+    """A value as the file wrote it (:func:`toml_value`), a string as Python quotes it."""
+    return toml_value(v, repr)
 
 
 class Table:

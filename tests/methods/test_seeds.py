@@ -80,7 +80,7 @@ def test_sortie_stages_share_the_time_limit(monkeypatch):
     from plans.test_sorties import _battery_instance
 
     inst = _battery_instance(3)
-    monkeypatch.setattr(Budget, "left", lambda self, since: None)
+    monkeypatch.setattr(Budget, "left", lambda self, since, keep=0.0: None)
     r = run(inst, "fast", time_limit_s=5.0)
     assert plan_problems(r.plan, r.graph) == [] and "sortie_fleet_min" not in r.plan.stats
     assert "the time limit of 5 s left no time to plan each sortie as a UAV of its own" in r.plan.message
@@ -178,7 +178,7 @@ def test_the_second_fleet_candidate_shares_the_limit_too(monkeypatch):
                                                                       rows[0].start[1]], "priority": 1}])
     calls = []
     real = Budget.left
-    monkeypatch.setattr(Budget, "left", lambda self, since: None if calls.append(1) or len(calls) == 2
+    monkeypatch.setattr(Budget, "left", lambda self, since, keep=0.0: None if calls.append(1) or len(calls) == 2
                         else real(self, since))
     r = run(inst, "fast", time_limit_s=30.0)
     assert plan_problems(r.plan, r.graph) == [] and len(calls) >= 2

@@ -3,12 +3,12 @@
 
 from __future__ import annotations
 
-import json
 import math
 import random
 from dataclasses import dataclass
 
 from cppmodel.area.model import MAX_FOOTPRINT_M, MAX_SPEED, MIN_SPEED
+from cppmodel.tables import toml_key, toml_value
 
 
 @dataclass(frozen=True)
@@ -79,30 +79,13 @@ def _min_width(ring: list[tuple[float, float]]) -> float:
     return best
 
 
-def _toml(v) -> str:
-    """A value as one line of TOML (arrays and inline tables)."""
-    if isinstance(v, bool):
-        return "true" if v else "false"
-    if isinstance(v, (int, float)):
-        return repr(v)
-    if isinstance(v, str):
-        return json.dumps(v, ensure_ascii=False)
-    if isinstance(v, dict):
-        return "{" + ", ".join(f"{_key(k)} = {_toml(x)}" for k, x in v.items()) + "}"
-    return "[" + ", ".join(_toml(x) for x in v) + "]"
-
-
-def _key(k: str) -> str:
-    return k if k and all(c.isalnum() or c in "-_" for c in k) else json.dumps(k, ensure_ascii=False)
-
-
 def toml_doc(doc: dict) -> str:
     """A TOML file: keys first, then each table as ``[name]``, each array of tables as ``[[name]]``."""
     tables = {k: [v] if isinstance(v, dict) else v for k, v in doc.items()
               if isinstance(v, dict) or (isinstance(v, list) and v and all(isinstance(x, dict) for x in v))}
-    lines = [f"{_key(k)} = {_toml(v)}" for k, v in doc.items() if k not in tables]
+    lines = [f"{toml_key(k)} = {toml_value(v)}" for k, v in doc.items() if k not in tables]
     for k, ts in tables.items():
         for t in ts:
-            lines += ["", f"[{_key(k)}]" if isinstance(doc[k], dict) else f"[[{_key(k)}]]"]
-            lines += [f"{_key(a)} = {_toml(b)}" for a, b in t.items()]
+            lines += ["", f"[{toml_key(k)}]" if isinstance(doc[k], dict) else f"[[{toml_key(k)}]]"]
+            lines += [f"{toml_key(a)} = {toml_value(b)}" for a, b in t.items()]
     return "\n".join(lines) + "\n"
